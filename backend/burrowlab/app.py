@@ -1,0 +1,94 @@
+"""create_app(settings): the only place that wires the parts together."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request
+from fastapi.exception_handlers import request_validation_exception_handler
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import RedirectResponse
+from sqlalchemy import text
+
+from burrowlab import __version__
+from burrowlab.calibrations.router import router as calibrations_router
+from burrowlab.config import Settings
+from burrowlab.db import make_engine, make_sessionmaker, migrate
+from burrowlab.deps import RunnerDep, SessionDep, SettingsDep
+from burrowlab.errors import install_error_handlers
+from burrowlab.hardware.protocol import Robot
+from burrowlab.hardware.simulated import SimulatedRobot
+from burrowlab.trials.router import router as trials_router
+from burrowlab.trials.runner import TrialRunner
+
+log = logging.getLogger(__name__)
+
+
+def make_robot(settings: Settings) -> Robot:
+    if settings.robot == "sim":
+        return SimulatedRobot(speed=settings.sim_speed, geometry=settings.geometry)
+    raise ValueError(f"unknown robot {settings.robot!r}")
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        migrate(settings.sqlalchemy_url)
+        engine = make_engine(settings.sqlalchemy_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
+        app.state.settings = settings
+        app.state.sessions = make_sessionmaker(engine)
+        app.state.runner = TrialRunner(
+            sessions=app.state.sessions,
+            robot=make_robot(settings),
+            flush_interval_s=settings.flush_interval_s,
+            poll_s=settings.queue_poll_s,
+        )
+        app.state.runner.start()
+        log.info("BurrowLab %s on robot %r, database %s", __version__, settings.robot, settings.sqlalchemy_url)
+        try:
+            yield
+        finally:
+            app.state.runner.stop()
+            engine.dispose()
+
+    app = FastAPI(
+        title="BurrowLab",
+        version=__version__,
+        summary="Gait trials, datasets, height models and plans for a burrowing snake robot.",
+        lifespan=lifespan,
+    )
+    install_error_handlers(app)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError):  # type: ignore[no-untyped-def]
+        # The batch body is a union chosen by its strategy; an unknown strategy is reported at that field.
+        for error in exc.errors():
+            if error.get("type") == "invalid_strategy":
+                error["loc"] = ("body", "strategy")
+        return await request_validation_exception_handler(request, exc)
+
+    app.include_router(trials_router)
+    app.include_router(calibrations_router)
+
+    @app.get("/api/health", tags=["health"])
+    def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:
+        session.execute(text("SELECT 1"))
+        state, trial_id = runner.state()
+        return {
+            "status": "ok",
+            "robot": runner.robot.kind,
+            "version": __version__,
+            "sim_speed": current.sim_speed if runner.robot.kind == "sim" else None,
+            "queue": state,
+            "current_trial_id": trial_id,
+        }
+
+    @app.get("/", include_in_schema=False)
+    def root() -> RedirectResponse:
+        return RedirectResponse("/docs")
+
+    return app

@@ -1,0 +1,97 @@
+"""The ``burrowlab`` command. Every option falls back to its ``BURROWLAB_<NAME>`` setting."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from pydantic import ValidationError
+
+from burrowlab.config import Settings
+
+app = typer.Typer(help="BurrowLab: experiment operations for a burrowing snake robot.", no_args_is_help=True)
+
+
+def _settings(**overrides) -> Settings:
+    try:
+        return Settings(**{k: v for k, v in overrides.items() if v is not None})
+    except ValidationError as error:
+        problems = "; ".join(f"--{'-'.join(map(str, e['loc'])).replace('_', '-')}: {e['msg']}" for e in error.errors())
+        raise typer.BadParameter(problems) from None
+
+
+@app.command()
+def serve(
+    host: Annotated[str | None, typer.Option(help="address to bind (BURROWLAB_HOST)")] = None,
+    port: Annotated[int | None, typer.Option(help="port (BURROWLAB_PORT)", min=1, max=65535)] = None,
+    data_dir: Annotated[Path | None, typer.Option(help="where the database lives (BURROWLAB_DATA_DIR)")] = None,
+) -> None:
+    """Start the API and the trial runner on the configured robot."""
+    import uvicorn
+
+    from burrowlab.app import create_app
+
+    settings = _settings(host=host, port=port, data_dir=data_dir)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    # One process owns the robot and the database writer: never more than one worker, never --reload.
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, workers=1)
+
+
+@app.command()
+def campaign(
+    out: Annotated[Path, typer.Option(help="folder for samples.csv, results.png and campaign.db")],
+    preset: Annotated[str, typer.Option(help="which campaign to run")] = "paper",
+    seed: Annotated[int, typer.Option(min=0, help="trial i gets seed + i")] = 0,
+    duration_s: Annotated[float, typer.Option(min=0.001, max=600, help="seconds per trial")] = 60.0,
+    rate_hz: Annotated[float, typer.Option(min=0.001, max=100, help="samples per second")] = 2.53,
+) -> None:
+    """Run a campaign headless on the instant simulator; write the dataset CSV and the results figure."""
+    from rich.progress import Progress
+
+    from burrowlab.db import make_engine, make_sessionmaker, migrate
+    from burrowlab.hardware.simulated import SimulatedRobot
+    from burrowlab.trials import export, results
+    from burrowlab.trials import service as trials
+    from burrowlab.trials.presets import PRESETS
+    from burrowlab.trials.runner import TrialRunner
+    from burrowlab.trials.schemas import PresetBatch
+
+    if preset not in PRESETS:
+        raise typer.BadParameter(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}", param_hint="--preset")
+    settings = _settings()
+    out.mkdir(parents=True, exist_ok=True)
+    database = out / "campaign.db"
+    if database.exists():
+        raise typer.BadParameter(f"{database} exists; choose an empty --out folder", param_hint="--out")
+    url = f"sqlite:///{database}"
+    migrate(url)
+    engine = make_engine(url)
+    sessions = make_sessionmaker(engine)
+    with sessions.begin() as session:
+        request = PresetBatch(preset=preset, seed=seed, duration_s=duration_s, rate_hz=rate_hz)
+        batch = trials.create_batch(session, request=request)
+        n_trials = batch.count
+    runner = TrialRunner(sessions=sessions, robot=SimulatedRobot(speed=0, geometry=settings.geometry))
+    with Progress() as progress:
+        task = progress.add_task(f"{preset} campaign", total=n_trials)
+        runner.run_pending(on_trial_done=lambda _trial_id: progress.advance(task))
+    csv_path = out / "samples.csv"
+    with csv_path.open("w", newline="") as handle:
+        for chunk in export.iter_csv(sessions, export.samples_query()):
+            handle.write(chunk)
+    with sessions() as session:
+        bands = results.bands(results.stored_curves(session))
+    results.plot_bands(bands, out / "results.png")
+    engine.dispose()
+    for band in bands:
+        typer.echo(
+            f"{band.strategy:>15}: {band.n_trials:3d} trials, final middle height "
+            f"{band.mean_cm[-1]:.1f} ± {band.sd_cm[-1]:.1f} cm"
+        )
+    typer.echo(f"wrote {csv_path}, {out / 'results.png'} and {database}")
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,43 @@
+"""Settings: every field is also an environment variable ``BURROWLAB_<NAME>`` (e.g. BURROWLAB_DATA_DIR)."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from burrowlab.robot.body import AxisOrder, BodyGeometry
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="BURROWLAB_", extra="ignore")
+
+    data_dir: Path = Field(Path("data"), description="where the SQLite database lives")
+    database_url: str | None = Field(None, description="SQLAlchemy URL; default: sqlite under data_dir")
+    host: str = "127.0.0.1"
+    port: int = Field(8000, ge=1, le=65535)
+    robot: Literal["sim"] = Field("sim", description="which robot the runner drives")
+    sim_speed: float = Field(1.0, ge=0.0, description="1 = real time, 0 = as fast as possible")
+    segment_lengths_m: tuple[float, float, float, float, float] = (0.065, 0.065, 0.065, 0.065, 0.065)
+    joint_axis_order: AxisOrder = "pitch_yaw"
+    flush_interval_s: float = Field(1.0, gt=0.0, description="longest wall time between sample commits")
+    queue_poll_s: float = Field(0.1, gt=0.0, description="how often an idle runner looks for queued trials")
+    sqlite_busy_timeout_ms: int = Field(5000, ge=0)
+
+    @field_validator("segment_lengths_m")
+    @classmethod
+    def _positive_lengths(cls, lengths: tuple[float, ...]) -> tuple[float, ...]:
+        if any(not (length > 0) for length in lengths):
+            raise ValueError("every segment length must be positive")
+        return lengths
+
+    @property
+    def sqlalchemy_url(self) -> str:
+        return self.database_url or f"sqlite:///{self.data_dir / 'burrowlab.db'}"
+
+    @cached_property
+    def geometry(self) -> BodyGeometry:
+        return BodyGeometry(segment_lengths_m=self.segment_lengths_m, axis_order=self.joint_axis_order)

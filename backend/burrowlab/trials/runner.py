@@ -1,0 +1,260 @@
+"""The one owner of the robot: runs queued trials one at a time, in order, at each trial's rate.
+
+Samples are committed in small transactions (at most ``flush_interval_s`` of wall time apart), together with the
+trial's running summaries, so a crash loses at most the last interval and never leaves a half-written sample.
+Queue control follows bluesky-queueserver: pause takes effect after the current trial, resume carries on, abort
+ends the current trial now (its samples are kept) and the queue moves on unless paused.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from sqlalchemy.orm import sessionmaker
+
+from burrowlab.calibrations import service as calibrations
+from burrowlab.errors import Conflict
+from burrowlab.hardware.protocol import Reading, Robot, RobotFault
+from burrowlab.robot.gaits import generate_commands, n_samples_for
+from burrowlab.robot.sensing import height_from_field
+from burrowlab.trials import service as trials
+from burrowlab.trials.columns import CMD_COLUMNS, FIELD_COLUMNS, HEIGHT_COLUMNS, POS_COLUMNS
+from burrowlab.trials.models import TrialStatus
+
+log = logging.getLogger(__name__)
+
+ABORTED_REASON = "aborted by user"
+SHUTDOWN_REASON = "aborted: the server shut down during the trial"
+COMPLETED_REASON = "completed"
+
+
+class QueueState(StrEnum):
+    idle = "idle"
+    running = "running"
+    paused = "paused"
+
+
+class NothingRunning(Conflict):
+    def __init__(self) -> None:
+        super().__init__("no trial is running")
+
+
+@dataclass(frozen=True)
+class TrialPlan:
+    """What the runner needs of a trial row, copied out so no ORM object crosses threads."""
+
+    trial_id: int
+    strategy: str
+    params: dict
+    seed: int
+    rate_hz: float
+    duration_s: float
+    calibration_k: float
+
+
+SampleRow = dict[str, float | int]
+
+
+def sample_row(*, trial_id: int, seq: int, t_s: float, command: np.ndarray, reading: Reading, k: float) -> SampleRow:
+    heights = height_from_field(reading.fields_ut, k)
+    row: SampleRow = {"trial_id": trial_id, "seq": seq, "t_s": t_s}
+    row.update(zip(CMD_COLUMNS, command.tolist(), strict=True))
+    row.update(zip(POS_COLUMNS, reading.positions_deg.tolist(), strict=True))
+    row.update(zip(FIELD_COLUMNS, reading.fields_ut.reshape(-1).tolist(), strict=True))
+    row.update(zip(HEIGHT_COLUMNS, heights.tolist(), strict=True))
+    return row
+
+
+class TrialRunner:
+    def __init__(
+        self,
+        *,
+        sessions: sessionmaker,
+        robot: Robot,
+        flush_interval_s: float = 1.0,
+        poll_s: float = 0.1,
+    ) -> None:
+        self._sessions = sessions
+        self.robot = robot
+        self._flush_interval_s = flush_interval_s
+        self._poll_s = poll_s
+        self._lock = threading.Lock()
+        self._paused = False
+        self._current_trial_id: int | None = None
+        self._abort = threading.Event()
+        self._wake = threading.Event()
+        self._stopping = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # -- lifecycle -------------------------------------------------------------------------------------------
+
+    def recover(self) -> list[int]:
+        """Mark trials cut off by a crash as failed; call once before the first trial runs."""
+        with self._sessions.begin() as session:
+            interrupted = trials.fail_interrupted_trials(session)
+        if interrupted:
+            log.warning("marked %d interrupted trial(s) failed: %s", len(interrupted), interrupted)
+        return interrupted
+
+    def start(self) -> None:
+        self.recover()
+        self._thread = threading.Thread(target=self._loop, name="trial-runner", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 10.0) -> None:
+        self._stopping.set()
+        self._abort.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+        self.robot.close()
+
+    # -- queue control ---------------------------------------------------------------------------------------
+
+    def state(self) -> tuple[QueueState, int | None]:
+        with self._lock:
+            if self._paused:
+                return QueueState.paused, self._current_trial_id
+            if self._current_trial_id is not None:
+                return QueueState.running, self._current_trial_id
+            return QueueState.idle, None
+
+    def pause(self) -> None:
+        with self._lock:
+            self._paused = True
+
+    def resume(self) -> None:
+        with self._lock:
+            self._paused = False
+        self._wake.set()
+
+    def notify(self) -> None:
+        """New trials were queued: look now rather than at the next poll."""
+        self._wake.set()
+
+    def abort(self) -> int:
+        with self._lock:
+            if self._current_trial_id is None:
+                raise NothingRunning()
+            self._abort.set()
+            return self._current_trial_id
+
+    # -- running ---------------------------------------------------------------------------------------------
+
+    def _loop(self) -> None:
+        while not self._stopping.is_set():
+            with self._lock:
+                paused = self._paused
+            ran = False if paused else self.run_next()
+            if not ran:
+                self._wake.wait(self._poll_s)
+                self._wake.clear()
+
+    def run_pending(self, on_trial_done: Callable[[int], None] | None = None) -> int:
+        """Run queued trials in the calling thread until none is left (the headless campaign uses this)."""
+        done = 0
+        while not self._stopping.is_set():
+            plan = self._claim()
+            if plan is None:
+                return done
+            self._execute(plan)
+            done += 1
+            if on_trial_done:
+                on_trial_done(plan.trial_id)
+        return done
+
+    def run_next(self) -> bool:
+        plan = self._claim()
+        if plan is None:
+            return False
+        self._execute(plan)
+        return True
+
+    def _claim(self) -> TrialPlan | None:
+        with self._sessions.begin() as session:
+            calibration = calibrations.active_calibration(session)
+            trial = trials.claim_next_trial(session, robot=self.robot.kind, calibration_id=calibration.id)
+            if trial is None:
+                return None
+            plan = TrialPlan(
+                trial_id=trial.id,
+                strategy=trial.strategy,
+                params=dict(trial.params),
+                seed=trial.seed,
+                rate_hz=trial.rate_hz,
+                duration_s=trial.duration_s,
+                calibration_k=calibration.k,
+            )
+        with self._lock:
+            self._current_trial_id = plan.trial_id
+            self._abort.clear()
+        return plan
+
+    def _execute(self, plan: TrialPlan) -> None:
+        trial_id = plan.trial_id
+        status, reason = TrialStatus.succeeded, COMPLETED_REASON
+        buffer: list[SampleRow] = []
+        try:
+            status, reason = self._drive(plan, buffer)
+        except RobotFault as fault:
+            status, reason = TrialStatus.failed, f"robot fault: {fault}"
+        except Exception as error:
+            log.exception("trial %d failed", trial_id)
+            status, reason = TrialStatus.failed, f"internal error: {type(error).__name__}: {error}"
+        finally:
+            try:
+                self.robot.end_trial()
+            except Exception:
+                log.exception("robot did not stop cleanly after trial %d", trial_id)
+            try:
+                with self._sessions.begin() as session:
+                    trials.append_samples(session, trial_id=trial_id, rows=buffer)
+                    trials.finish_trial(session, trial_id=trial_id, status=status, reason=reason)
+            except Exception:
+                log.exception("could not record the end of trial %d; it will be marked interrupted", trial_id)
+            with self._lock:
+                self._current_trial_id = None
+
+    def _drive(self, plan: TrialPlan, buffer: list[SampleRow]) -> tuple[TrialStatus, str]:
+        n = n_samples_for(plan.duration_s, plan.rate_hz)
+        commands = generate_commands(plan.strategy, plan.params, seed=plan.seed, n_samples=n, rate_hz=plan.rate_hz)
+        period = 1.0 / plan.rate_hz
+        scale = self.robot.time_scale
+        self.robot.start_trial(seed=plan.seed, rate_hz=plan.rate_hz)
+        started = last_flush = time.monotonic()
+        for seq in range(n):
+            if self._abort.is_set():
+                return self._aborted()
+            self.robot.move(commands[seq])
+            t_next = (seq + 1) * period
+            if scale > 0:
+                remaining = started + t_next * scale - time.monotonic()
+                if remaining > 0 and self._abort.wait(remaining):
+                    return self._aborted()
+            self.robot.advance_to(t_next)
+            reading = self.robot.read()
+            buffer.append(
+                sample_row(
+                    trial_id=plan.trial_id,
+                    seq=seq,
+                    t_s=seq * period,
+                    command=commands[seq],
+                    reading=reading,
+                    k=plan.calibration_k,
+                )
+            )
+            if time.monotonic() - last_flush >= self._flush_interval_s:
+                with self._sessions.begin() as session:
+                    trials.append_samples(session, trial_id=plan.trial_id, rows=buffer)
+                buffer.clear()
+                last_flush = time.monotonic()
+        return TrialStatus.succeeded, COMPLETED_REASON
+
+    def _aborted(self) -> tuple[TrialStatus, str]:
+        return TrialStatus.aborted, SHUTDOWN_REASON if self._stopping.is_set() else ABORTED_REASON
