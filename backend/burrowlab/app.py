@@ -7,9 +7,8 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
-from fastapi.exception_handlers import request_validation_exception_handler
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import RedirectResponse
+from fastapi.responses import JSONResponse, RedirectResponse
 from sqlalchemy import text
 
 from burrowlab import __version__
@@ -17,7 +16,7 @@ from burrowlab.calibrations.router import router as calibrations_router
 from burrowlab.config import Settings
 from burrowlab.db import make_engine, make_sessionmaker, migrate
 from burrowlab.deps import RunnerDep, SessionDep, SettingsDep
-from burrowlab.errors import install_error_handlers
+from burrowlab.errors import install_error_handlers, validation_details
 from burrowlab.hardware.protocol import Robot
 from burrowlab.hardware.simulated import SimulatedRobot
 from burrowlab.trials.router import router as trials_router
@@ -64,12 +63,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
 
     @app.exception_handler(RequestValidationError)
-    async def _validation(request: Request, exc: RequestValidationError):  # type: ignore[no-untyped-def]
-        # The batch body is a union chosen by its strategy; an unknown strategy is reported at that field.
-        for error in exc.errors():
-            if error.get("type") == "invalid_strategy":
-                error["loc"] = ("body", "strategy")
-        return await request_validation_exception_handler(request, exc)
+    async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
+        return JSONResponse(status_code=422, content={"detail": validation_details(exc.errors())})
 
     app.include_router(trials_router)
     app.include_router(calibrations_router)

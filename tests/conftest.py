@@ -1,0 +1,77 @@
+"""Shared fixtures: every test gets its own database, copied from one migrated template."""
+
+from __future__ import annotations
+
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+from burrowlab.app import create_app
+from burrowlab.config import Settings
+from burrowlab.db import migrate
+from fastapi.testclient import TestClient
+
+FINISHED = {"succeeded", "aborted", "failed"}
+
+
+@pytest.fixture(scope="session")
+def template_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("template") / "burrowlab.db"
+    migrate(f"sqlite:///{path}")
+    return path
+
+
+@pytest.fixture
+def data_dir(tmp_path: Path, template_db: Path) -> Path:
+    directory = tmp_path / "data"
+    directory.mkdir()
+    shutil.copy(template_db, directory / "burrowlab.db")
+    return directory
+
+
+@pytest.fixture
+def make_settings(data_dir: Path) -> Callable[..., Settings]:
+    def make(**overrides) -> Settings:
+        return Settings(**{"data_dir": data_dir, "sim_speed": 0.0, "queue_poll_s": 0.02, **overrides})
+
+    return make
+
+
+@pytest.fixture
+def make_client(make_settings: Callable[..., Settings]) -> Iterator[Callable[..., TestClient]]:
+    clients: list[TestClient] = []
+
+    def make(**overrides) -> TestClient:
+        client = TestClient(create_app(make_settings(**overrides)))
+        client.__enter__()
+        clients.append(client)
+        return client
+
+    yield make
+    for client in reversed(clients):
+        client.__exit__(None, None, None)
+
+
+@pytest.fixture
+def client(make_client: Callable[..., TestClient]) -> TestClient:
+    return make_client()
+
+
+def wait_for(predicate: Callable[[], object], timeout_s: float = 30.0, interval_s: float = 0.02) -> object:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval_s)
+    raise AssertionError(f"condition not met within {timeout_s} s")
+
+
+def wait_until_finished(client: TestClient, trial_ids: list[int], timeout_s: float = 60.0) -> list[dict]:
+    def done() -> list[dict] | None:
+        trials = [client.get(f"/api/trials/{i}").json() for i in trial_ids]
+        return trials if all(t["status"] in FINISHED for t in trials) else None
+
+    return wait_for(done, timeout_s)  # type: ignore[return-value]
