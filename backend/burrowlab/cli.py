@@ -14,12 +14,18 @@ from burrowlab.config import Settings
 app = typer.Typer(help="BurrowLab: experiment operations for a burrowing snake robot.", no_args_is_help=True)
 
 
-def _settings(**overrides) -> Settings:
+def _settings(**flags) -> Settings:
+    """Settings from the environment, with the command's flags on top; a bad value names its flag or variable."""
+    given = {name: value for name, value in flags.items() if value is not None}
     try:
-        return Settings(**{k: v for k, v in overrides.items() if v is not None})
+        return Settings(**given)
     except ValidationError as error:
-        problems = "; ".join(f"--{'-'.join(map(str, e['loc'])).replace('_', '-')}: {e['msg']}" for e in error.errors())
-        raise typer.BadParameter(problems) from None
+        problems = []
+        for e in error.errors():
+            field = str(e["loc"][0]) if e["loc"] else "?"
+            where = f"--{field.replace('_', '-')}" if field in given else f"BURROWLAB_{field.upper()}"
+            problems.append(f"{where}: {e['msg']}")
+        raise typer.BadParameter("; ".join(problems)) from None
 
 
 @app.command()

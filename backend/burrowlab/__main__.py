@@ -1,0 +1,3 @@
+from burrowlab.cli import main
+
+main()
