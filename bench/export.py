@@ -14,9 +14,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from fastapi.testclient import TestClient
-from sqlalchemy import select
-
 from burrowlab.app import create_app
 from burrowlab.config import Settings
 from burrowlab.db import make_engine, make_sessionmaker, migrate
@@ -25,6 +22,8 @@ from burrowlab.trials import service as trials
 from burrowlab.trials.columns import CSV_COLUMNS, SAMPLE_VALUE_COLUMNS
 from burrowlab.trials.models import Sample, Trial, TrialStatus
 from burrowlab.trials.schemas import RandomBatch
+from fastapi.testclient import TestClient
+from sqlalchemy import select
 
 N_TRIALS, SAMPLES_PER_TRIAL = 300, 150  # 45,000 samples, the paper's dataset size
 
@@ -54,9 +53,7 @@ def naive_export(sessions) -> str:
         trial_info = {t.id: t for t in session.scalars(select(Trial))}
         for sample in session.scalars(select(Sample).order_by(Sample.trial_id, Sample.seq)):
             trial = trial_info[sample.trial_id]
-            writer.writerow(
-                [trial.id, trial.strategy, trial.seed, *(getattr(sample, c) for c in SAMPLE_VALUE_COLUMNS)]
-            )
+            writer.writerow([trial.id, trial.strategy, trial.seed, *(getattr(sample, c) for c in SAMPLE_VALUE_COLUMNS)])
     return out.getvalue()
 
 

@@ -40,8 +40,10 @@ def main() -> None:
             f"  {strategy:>15}: {cpu * 1000:7.1f} ms CPU/trial, {DURATION_S / cpu:6.0f} simulated s per CPU s"
             " (ratio to real time)"
         )
-    print(f"worst case {worst:.3f} s CPU per trial; budget {BUDGET_CPU_S} s -> ratio budget/measured = "
-          f"{BUDGET_CPU_S / worst:.2f} ({'within' if worst < BUDGET_CPU_S else 'OVER'} budget)")
+    print(
+        f"worst case {worst:.3f} s CPU per trial; budget {BUDGET_CPU_S} s -> ratio budget/measured = "
+        f"{BUDGET_CPU_S / worst:.2f} ({'within' if worst < BUDGET_CPU_S else 'OVER'} budget)"
+    )
 
 
 if __name__ == "__main__":

@@ -3,9 +3,8 @@ import os
 import subprocess
 import sys
 
-from typer.testing import CliRunner
-
 from burrowlab.cli import app
+from typer.testing import CliRunner
 
 runner = CliRunner()
 

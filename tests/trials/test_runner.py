@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
-from sqlalchemy import func, select, update
-
 from burrowlab.db import make_engine, make_sessionmaker
 from burrowlab.hardware.protocol import RobotFault
 from burrowlab.hardware.simulated import SimulatedRobot
@@ -13,6 +13,8 @@ from burrowlab.trials import service as trials
 from burrowlab.trials.models import Sample, Trial, TrialStatus
 from burrowlab.trials.runner import TrialRunner
 from burrowlab.trials.schemas import RandomBatch, SinusoidBatch
+from sqlalchemy import func, select, update
+
 from tests.conftest import wait_for, wait_until_finished
 from tests.trials.test_api import post_batch
 
@@ -63,7 +65,7 @@ def test_trials_run_one_at_a_time_in_order(sessions):
         rows = session.scalars(select(Trial).order_by(Trial.id)).all()
     assert [r.id for r in rows] == ids
     assert all(r.status == TrialStatus.succeeded and r.n_samples == 8 for r in rows)
-    for earlier, later in zip(rows, rows[1:], strict=False):
+    for earlier, later in itertools.pairwise(rows):
         assert earlier.finished_at <= later.started_at
 
 
