@@ -125,15 +125,19 @@ def test_bad_batches_are_422_naming_the_field_and_store_nothing(client, body, fi
     assert stored_counts(client) == before
 
 
-@pytest.mark.parametrize("field", ["rate_hz", "duration_s", "seed_nan"])
-def test_nan_and_infinity_are_refused(client, field):
-    body = '{"strategy": "sinusoid", "params": {"amplitude_deg": NaN}}'
-    if field == "rate_hz":
-        body = '{"strategy": "random", "rate_hz": NaN}'
-    elif field == "duration_s":
-        body = '{"strategy": "random", "duration_s": Infinity}'
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ('{"strategy": "sinusoid", "params": {"amplitude_deg": NaN}}', "amplitude_deg"),
+        ('{"strategy": "random", "rate_hz": NaN}', "rate_hz"),
+        ('{"strategy": "random", "duration_s": Infinity}', "duration_s"),
+        ('{"strategy": "epsilon_greedy", "params": {"epsilon": -Infinity}}', "epsilon"),
+    ],
+)
+def test_nan_and_infinity_are_refused(client, body, field):
     response = client.post("/api/batches", content=body, headers={"content-type": "application/json"})
     assert response.status_code == 422
+    assert any(field in e["loc"] for e in response.json()["detail"])
     assert stored_counts(client) == (0, 0)
 
 

@@ -166,3 +166,30 @@ def test_a_trial_cut_off_by_a_crash_is_failed_on_restart_and_the_queue_resumes(s
     assert crashed["status"] == "failed" and "interrupted" in crashed["exit_reason"]
     assert len(client.get(f"/api/trials/{ids[0]}/samples").json()["samples"]) == 4
     assert following["status"] == "succeeded" and following["n_samples"] == 8
+
+
+def test_the_runner_survives_a_database_it_cannot_use(sessions, monkeypatch):
+    runner = TrialRunner(sessions=sessions, robot=SimulatedRobot(speed=0), poll_s=0.01)
+    calls = {"n": 0}
+    real_claim = runner._claim
+
+    def flaky_claim():
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise RuntimeError("database is locked")
+        return real_claim()
+
+    monkeypatch.setattr("burrowlab.trials.runner.RETRY_S", 0.01)
+    monkeypatch.setattr(runner, "_claim", flaky_claim)
+    runner.start()
+    try:
+        (trial_id,) = queue(sessions, RandomBatch(strategy="random", count=1, duration_s=1))
+
+        def finished():
+            with sessions() as session:
+                return session.get(Trial, trial_id).status == TrialStatus.succeeded
+
+        wait_for(finished)
+    finally:
+        runner.stop()
+    assert calls["n"] > 1

@@ -32,6 +32,8 @@ log = logging.getLogger(__name__)
 ABORTED_REASON = "aborted by user"
 SHUTDOWN_REASON = "aborted: the server shut down during the trial"
 COMPLETED_REASON = "completed"
+RETRY_S = 0.5
+END_WRITE_ATTEMPTS = 3
 
 
 class QueueState(StrEnum):
@@ -151,7 +153,13 @@ class TrialRunner:
         while not self._stopping.is_set():
             with self._lock:
                 paused = self._paused
-            ran = False if paused else self.run_next()
+            try:
+                ran = False if paused else self.run_next()
+            except Exception:
+                # A locked or unavailable database must not kill the only thread that runs trials.
+                log.exception("the runner could not take the next trial; retrying in %.1f s", RETRY_S)
+                self._stopping.wait(RETRY_S)
+                continue
             if not ran:
                 self._wake.wait(self._poll_s)
                 self._wake.clear()
@@ -212,14 +220,21 @@ class TrialRunner:
                 self.robot.end_trial()
             except Exception:
                 log.exception("robot did not stop cleanly after trial %d", trial_id)
+            self._record_end(trial_id, buffer, status, reason)
+            with self._lock:
+                self._current_trial_id = None
+
+    def _record_end(self, trial_id: int, buffer: list[SampleRow], status: TrialStatus, reason: str) -> None:
+        for attempt in range(1, END_WRITE_ATTEMPTS + 1):
             try:
                 with self._sessions.begin() as session:
                     trials.append_samples(session, trial_id=trial_id, rows=buffer)
                     trials.finish_trial(session, trial_id=trial_id, status=status, reason=reason)
+                return
             except Exception:
-                log.exception("could not record the end of trial %d; it will be marked interrupted", trial_id)
-            with self._lock:
-                self._current_trial_id = None
+                log.exception("could not record the end of trial %d (attempt %d)", trial_id, attempt)
+                time.sleep(RETRY_S * attempt)
+        log.error("trial %d stays marked running; the next start marks it interrupted", trial_id)
 
     def _drive(self, plan: TrialPlan, buffer: list[SampleRow]) -> tuple[TrialStatus, str]:
         n = n_samples_for(plan.duration_s, plan.rate_hz)
