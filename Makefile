@@ -16,9 +16,10 @@ install: $(STAMP)
 run: install  ## BurrowLab on the simulator in real time, SQLite under ./data, http://127.0.0.1:8000
 	$(BIN)/burrowlab serve
 
-test: install  ## lint, then the whole suite (migrations checked against the models inside it)
+test: install  ## ruff, mypy on the pure code, then the whole suite (migrations checked against the models inside it)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	$(BIN)/pytest
 
 bench: install

@@ -111,6 +111,8 @@ BAD_BATCHES = [
     ({"preset": "paper", "count": 5}, "count"),
     ({"preset": "everything"}, "preset"),
     ({"strategy": "random", "count": "many"}, "count"),
+    ({"strategy": "random", "seed": 2**32}, "seed"),
+    ({"strategy": "random", "duration_s": 1, "rate_hz": 0.5}, "random"),  # not even one sample period
 ]
 
 
@@ -161,6 +163,25 @@ def test_unknown_ids_are_404(client, path):
     response = client.get(path)
     assert response.status_code == 404
     assert "999" in response.json()["detail"]
+
+
+@pytest.mark.parametrize(
+    ("path", "param"),
+    [
+        ("/api/trials/99999999999999999999", "trial_id"),
+        ("/api/trials/0", "trial_id"),
+        ("/api/batches/-4", "batch_id"),
+        ("/api/trials?batch_id=99999999999999999999", "batch_id"),
+        ("/api/trials?offset=99999999999999999999", "offset"),
+        ("/api/trials/1/samples?limit=0", "limit"),
+        ("/api/datasets/samples.csv?trial_ids=99999999999999999999", "trial_ids"),
+        ("/api/datasets/samples.csv?trial_ids=-3", "trial_ids"),
+    ],
+)
+def test_impossible_ids_and_offsets_are_422_naming_the_parameter(client, path, param):
+    response = client.get(path)
+    assert response.status_code == 422
+    assert param in response.json()["detail"][0]["loc"]
 
 
 def test_cancel_unknown_batch_is_404(client):

@@ -7,7 +7,8 @@ models so their defaults and ranges are stated once, here, and the API publishes
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from collections.abc import Callable
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -89,7 +90,7 @@ def epsilon_greedy_gait(params: EpsilonGreedyParams, rng: np.random.Generator, t
     return commands
 
 
-_GENERATORS = {
+_GENERATORS: dict[GaitStrategy, Callable[[Any, np.random.Generator, np.ndarray], np.ndarray]] = {
     "random": random_gait,
     "sinusoid": sinusoid_gait,
     "epsilon_greedy": epsilon_greedy_gait,

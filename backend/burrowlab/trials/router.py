@@ -5,6 +5,7 @@ from typing import Annotated
 from fastapi import APIRouter, BackgroundTasks, Body, Query
 from fastapi.responses import StreamingResponse
 
+from burrowlab.api_types import MAX_DB_INT, IdPath, IdQuery, Limit, Offset
 from burrowlab.deps import RunnerDep, SessionDep, SessionmakerDep
 from burrowlab.errors import Invalid
 from burrowlab.robot.gaits import PARAMS_MODELS, GaitStrategy
@@ -27,8 +28,6 @@ from burrowlab.trials.schemas import (
 
 router = APIRouter(prefix="/api")
 
-Limit = Annotated[int, Query(ge=1, le=1000)]
-Offset = Annotated[int, Query(ge=0)]
 MAX_IDS_IN_FILTER = 10_000
 
 
@@ -73,12 +72,12 @@ def list_batches(session: SessionDep, limit: Limit = 100, offset: Offset = 0) ->
 
 
 @router.get("/batches/{batch_id}", response_model=BatchRead, tags=["batches"])
-def get_batch(batch_id: int, session: SessionDep) -> BatchRead:
+def get_batch(batch_id: IdPath, session: SessionDep) -> BatchRead:
     return _batch_read(session, trials.get_batch(session, batch_id=batch_id))
 
 
 @router.post("/batches/{batch_id}/cancel", response_model=BatchCancelled, tags=["batches"])
-def cancel_batch(batch_id: int, session: SessionDep) -> BatchCancelled:
+def cancel_batch(batch_id: IdPath, session: SessionDep) -> BatchCancelled:
     """Drop the batch's queued trials (they are kept, marked aborted); a running trial is left to finish."""
     dropped = trials.cancel_batch(session, batch_id=batch_id)
     batch = trials.get_batch(session, batch_id=batch_id)
@@ -88,7 +87,7 @@ def cancel_batch(batch_id: int, session: SessionDep) -> BatchCancelled:
 @router.get("/trials", response_model=TrialPage, tags=["trials"])
 def list_trials(
     session: SessionDep,
-    batch_id: int | None = None,
+    batch_id: IdQuery = None,
     strategy: GaitStrategy | None = None,
     status: TrialStatus | None = None,
     limit: Limit = 100,
@@ -101,13 +100,16 @@ def list_trials(
 
 
 @router.get("/trials/{trial_id}", response_model=TrialRead, tags=["trials"])
-def get_trial(trial_id: int, session: SessionDep) -> TrialRead:
+def get_trial(trial_id: IdPath, session: SessionDep) -> TrialRead:
     return TrialRead.model_validate(trials.get_trial(session, trial_id=trial_id))
 
 
 @router.get("/trials/{trial_id}/samples", response_model=SamplesRead, tags=["trials"])
 def get_samples(
-    trial_id: int, session: SessionDep, offset: Offset = 0, limit: Annotated[int | None, Query(ge=1)] = None
+    trial_id: IdPath,
+    session: SessionDep,
+    offset: Offset = 0,
+    limit: Annotated[int | None, Query(ge=1, le=MAX_DB_INT)] = None,
 ) -> SamplesRead:
     rows = trials.trial_samples(session, trial_id=trial_id, offset=offset, limit=limit)
     return SamplesRead(
@@ -126,7 +128,7 @@ def _csv_response(sessions, query, filename: str) -> StreamingResponse:
 
 
 @router.get("/trials/{trial_id}/samples.csv", tags=["trials"], response_class=StreamingResponse)
-def trial_csv(trial_id: int, session: SessionDep, sessions: SessionmakerDep) -> StreamingResponse:
+def trial_csv(trial_id: IdPath, session: SessionDep, sessions: SessionmakerDep) -> StreamingResponse:
     trials.get_trial(session, trial_id=trial_id)
     return _csv_response(sessions, export.samples_query(trial_ids=[trial_id]), f"trial-{trial_id}.csv")
 
@@ -140,7 +142,7 @@ def _parse_ids(values: list[str] | None) -> list[int] | None:
             part = part.strip()
             if not part:
                 continue
-            if not part.isdigit():
+            if not part.isdigit() or not 1 <= int(part) <= MAX_DB_INT:
                 raise Invalid(f"trial_ids: {part!r} is not a trial id", loc=("query", "trial_ids"))
             ids.append(int(part))
     if len(ids) > MAX_IDS_IN_FILTER:
@@ -152,7 +154,7 @@ def _parse_ids(values: list[str] | None) -> list[int] | None:
 def dataset_csv(
     sessions: SessionmakerDep,
     session: SessionDep,
-    batch_id: int | None = None,
+    batch_id: IdQuery = None,
     strategy: GaitStrategy | None = None,
     trial_ids: Annotated[list[str] | None, Query(description="ids, repeated or comma-separated")] = None,
 ) -> StreamingResponse:

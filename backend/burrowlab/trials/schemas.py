@@ -1,8 +1,8 @@
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from burrowlab.robot.gaits import EpsilonGreedyParams, RandomParams, SinusoidParams
 from burrowlab.timeutil import UtcDateTime
@@ -10,7 +10,8 @@ from burrowlab.trials.models import TrialStatus
 
 MAX_TRIALS_PER_BATCH = 1000
 
-Seed = Annotated[int, Field(ge=0, le=2**63 - 1, description="trial i of the batch gets seed + i")]
+MAX_SEED = 2**32 - 1
+Seed = Annotated[int, Field(ge=0, le=MAX_SEED, description="trial i of the batch gets seed + i")]
 Duration = Annotated[float, Field(gt=0.0, le=600.0, description="seconds per trial")]
 Rate = Annotated[float, Field(gt=0.0, le=100.0, description="samples per second")]
 Count = Annotated[int, Field(ge=1, le=MAX_TRIALS_PER_BATCH, description="number of trials")]
@@ -20,11 +21,20 @@ class _Request(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
-class _GaitBatch(_Request):
-    count: Count = 1
+class _Timed(_Request):
     seed: Seed = 0
     duration_s: Duration = 60.0
     rate_hz: Rate = 2.53
+
+    @model_validator(mode="after")
+    def _at_least_one_sample(self) -> Self:
+        if self.duration_s * self.rate_hz < 1.0:
+            raise ValueError("duration_s × rate_hz must be at least 1: a trial needs one whole sample period")
+        return self
+
+
+class _GaitBatch(_Timed):
+    count: Count = 1
 
 
 class RandomBatch(_GaitBatch):
@@ -42,11 +52,8 @@ class EpsilonGreedyBatch(_GaitBatch):
     params: EpsilonGreedyParams = EpsilonGreedyParams()
 
 
-class PresetBatch(_Request):
+class PresetBatch(_Timed):
     preset: Literal["paper"]
-    seed: Seed = 0
-    duration_s: Duration = 60.0
-    rate_hz: Rate = 2.53
 
 
 GaitBatch = RandomBatch | SinusoidBatch | EpsilonGreedyBatch
