@@ -64,6 +64,20 @@ def test_a_batch_runs_to_completion(client, strategy, params, expected):
     assert done["status_counts"]["succeeded"] == 3
 
 
+def test_stored_sinusoid_commands_follow_the_formula_at_the_recorded_times(client):
+    amplitude, frequency = 50.0, 0.25
+    batch = post_batch(
+        client, strategy="sinusoid", duration_s=20, params={"amplitude_deg": amplitude, "frequency_hz": frequency}
+    )
+    wait_until_finished(client, batch["trial_ids"])
+    samples = client.get(f"/api/trials/{batch['trial_ids'][0]}/samples").json()["samples"]
+    for sample in samples:
+        for i in range(5):
+            expected = amplitude * math.sin(2 * math.pi * frequency * sample["t_s"] + i / (5 * frequency))
+            assert sample[f"cmd_yaw_{i}"] == pytest.approx(expected, abs=1e-9)
+            assert sample[f"cmd_pitch_{i}"] == 0.0
+
+
 def test_samples_are_reproducible_per_seed(client):
     first = post_batch(client, strategy="random", count=1, seed=7, duration_s=5)
     again = post_batch(client, strategy="random", count=1, seed=7, duration_s=5)
