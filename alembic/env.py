@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import os
 
+from alembic import context
 from burrowlab.db import make_engine
 from burrowlab.models import Base
-
-from alembic import context
 
 config = context.config
 url = os.environ.get("BURROWLAB_DATABASE_URL") or config.get_main_option("sqlalchemy.url")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import shutil
 import time
 from collections.abc import Callable, Iterator
@@ -31,10 +32,32 @@ def data_dir(tmp_path: Path, template_db: Path) -> Path:
     return directory
 
 
+@pytest.fixture(scope="session")
+def dask_cluster() -> Iterator[str]:
+    """One small cluster for the whole run (an embedded one per app would cost seconds per test).
+
+    The tests that need the embedded LocalCluster or real scheduler and worker processes start their own.
+    """
+    from distributed import LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.WARNING
+    )
+    yield cluster.scheduler_address
+    cluster.close()
+
+
 @pytest.fixture
-def make_settings(data_dir: Path) -> Callable[..., Settings]:
+def make_settings(data_dir: Path, dask_cluster: str) -> Callable[..., Settings]:
     def make(**overrides) -> Settings:
-        return Settings(**{"data_dir": data_dir, "sim_speed": 0.0, "queue_poll_s": 0.02, **overrides})
+        defaults = {
+            "data_dir": data_dir,
+            "sim_speed": 0.0,
+            "queue_poll_s": 0.02,
+            "dask_scheduler": dask_cluster,
+            "job_cancel_grace_s": 2.0,
+        }
+        return Settings(**{**defaults, **overrides})
 
     return make
 

@@ -1,9 +1,8 @@
 """The schema is built by the migrations alone, and they match the models."""
 
+from alembic import command
 from burrowlab.db import alembic_config, make_engine, migrate
 from sqlalchemy import inspect, text
-
-from alembic import command
 
 
 def test_migrations_match_the_models(tmp_path):

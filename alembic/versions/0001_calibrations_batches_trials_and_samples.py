@@ -8,7 +8,6 @@ Create Date: 2026-12-14 00:47:33.142966
 from collections.abc import Sequence
 
 import sqlalchemy as sa
-
 from alembic import op
 
 revision: str = "0001"

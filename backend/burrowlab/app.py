@@ -10,6 +10,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse
 from sqlalchemy import text
+from starlette.concurrency import run_in_threadpool
 
 from burrowlab import __version__
 from burrowlab.calibrations.router import router as calibrations_router
@@ -19,6 +20,11 @@ from burrowlab.deps import RunnerDep, SessionDep, SettingsDep
 from burrowlab.errors import install_error_handlers, validation_details
 from burrowlab.hardware.protocol import Robot
 from burrowlab.hardware.simulated import SimulatedRobot
+from burrowlab.jobs.engine import JobEngine
+from burrowlab.jobs.router import router as jobs_router
+from burrowlab.learning.router import router as models_router
+from burrowlab.learning.service import TRAIN_KIND, make_train_kind
+from burrowlab.single import InstanceLock
 from burrowlab.trials.router import router as trials_router
 from burrowlab.trials.runner import TrialRunner
 
@@ -31,15 +37,31 @@ def make_robot(settings: Settings) -> Robot:
     raise ValueError(f"unknown robot {settings.robot!r}")
 
 
+def thread_limits(threads: int) -> dict[str, str]:
+    """Environment for worker processes: numeric libraries use as many threads as torch may."""
+    return {name: str(threads) for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        lock = InstanceLock(settings.data_dir)
+        lock.acquire()
         migrate(settings.sqlalchemy_url)
         engine = make_engine(settings.sqlalchemy_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
         app.state.settings = settings
         app.state.sessions = make_sessionmaker(engine)
+        app.state.engine = JobEngine(
+            sessions=app.state.sessions,
+            kinds={TRAIN_KIND: make_train_kind(models_dir=settings.models_dir, torch_threads=settings.torch_threads)},
+            scheduler_address=settings.dask_scheduler,
+            n_workers=settings.dask_workers,
+            worker_env=thread_limits(settings.torch_threads),
+            cancel_grace_s=settings.job_cancel_grace_s,
+        )
+        await run_in_threadpool(app.state.engine.start)
         app.state.runner = TrialRunner(
             sessions=app.state.sessions,
             robot=make_robot(settings),
@@ -52,7 +74,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             app.state.runner.stop()
+            await run_in_threadpool(app.state.engine.close)
             engine.dispose()
+            lock.release()
 
     app = FastAPI(
         title="BurrowLab",
@@ -68,6 +92,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.include_router(trials_router)
     app.include_router(calibrations_router)
+    app.include_router(jobs_router)
+    app.include_router(models_router)
 
     @app.get("/api/health", tags=["health"])
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:
@@ -80,6 +106,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             "sim_speed": current.sim_speed if runner.robot.kind == "sim" else None,
             "queue": state,
             "current_trial_id": trial_id,
+            "jobs": {"scheduler": app.state.engine.client.scheduler.address, "embedded": not current.dask_scheduler},
         }
 
     @app.get("/", include_in_schema=False)

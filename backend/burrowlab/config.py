@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 from functools import cached_property
 from pathlib import Path
 from typing import Literal
@@ -9,7 +11,26 @@ from typing import Literal
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from burrowlab import __version__
 from burrowlab.robot.body import AxisOrder, BodyGeometry
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def code_version() -> str:
+    """The package version and, in a git checkout, the commit (with +dirty for uncommitted changes)."""
+    try:
+        commit = subprocess.run(
+            ["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"],
+            cwd=REPO_ROOT,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{__version__}+{commit}" if commit else __version__
 
 
 class Settings(BaseSettings):
@@ -26,6 +47,10 @@ class Settings(BaseSettings):
     flush_interval_s: float = Field(1.0, gt=0.0, description="longest wall time between sample commits")
     queue_poll_s: float = Field(0.1, gt=0.0, description="how often an idle runner looks for queued trials")
     sqlite_busy_timeout_ms: int = Field(5000, ge=0)
+    dask_scheduler: str | None = Field(None, description="tcp://host:8786 of an existing cluster; unset: embedded")
+    dask_workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
+    torch_threads: int = Field(1, ge=1, le=256, description="torch threads in each worker")
+    job_cancel_grace_s: float = Field(5.0, gt=0.0, description="how long a cancelled task may take to stop")
 
     @field_validator("segment_lengths_m")
     @classmethod
@@ -37,6 +62,14 @@ class Settings(BaseSettings):
     @property
     def sqlalchemy_url(self) -> str:
         return self.database_url or f"sqlite:///{self.data_dir / 'burrowlab.db'}"
+
+    @property
+    def models_dir(self) -> Path:
+        return self.data_dir / "models"
+
+    @cached_property
+    def code_version(self) -> str:
+        return code_version()
 
     @cached_property
     def geometry(self) -> BodyGeometry:

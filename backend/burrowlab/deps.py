@@ -9,6 +9,7 @@ from fastapi import Depends, Request
 from sqlalchemy.orm import Session, sessionmaker
 
 from burrowlab.config import Settings
+from burrowlab.jobs.engine import JobEngine
 from burrowlab.trials.runner import TrialRunner
 
 
@@ -30,7 +31,12 @@ def get_runner(request: Request) -> TrialRunner:
     return request.app.state.runner
 
 
+def get_engine(request: Request) -> JobEngine:
+    return request.app.state.engine
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 SessionDep = Annotated[Session, Depends(get_session, scope="function")]  # commit before replying
 SessionmakerDep = Annotated[sessionmaker, Depends(get_sessionmaker)]
 RunnerDep = Annotated[TrialRunner, Depends(get_runner)]
+EngineDep = Annotated[JobEngine, Depends(get_engine)]
