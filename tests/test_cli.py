@@ -52,3 +52,10 @@ def test_serve_names_a_bad_setting(tmp_path):
 def test_serve_refuses_a_bad_port_naming_the_flag():
     result = runner.invoke(app, ["serve", "--port", "0"])
     assert result.exit_code != 0 and "--port" in result.output
+
+
+def test_serve_refuses_more_than_one_worker_or_a_reloader():
+    result = runner.invoke(app, ["serve", "--workers", "2"])
+    assert result.exit_code != 0 and "--workers" in result.output
+    result = runner.invoke(app, ["serve", "--reload"])
+    assert result.exit_code != 0 and "--reload" in result.output

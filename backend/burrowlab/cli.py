@@ -33,8 +33,18 @@ def serve(
     host: Annotated[str | None, typer.Option(help="address to bind (BURROWLAB_HOST)")] = None,
     port: Annotated[int | None, typer.Option(help="port (BURROWLAB_PORT)", min=1, max=65535)] = None,
     data_dir: Annotated[Path | None, typer.Option(help="where the database lives (BURROWLAB_DATA_DIR)")] = None,
+    workers: Annotated[int, typer.Option(help="must be 1: one process owns the robot and the job engine")] = 1,
+    reload: Annotated[bool, typer.Option(help="refused: a reloader would start a second engine")] = False,
 ) -> None:
-    """Start the API and the trial runner on the configured robot."""
+    """Start the API, the trial runner on the configured robot, and the job engine."""
+    if workers != 1:
+        raise typer.BadParameter(
+            "BurrowLab runs exactly one process per data directory (it owns the robot and the job engine); "
+            "scale out with Dask workers (BURROWLAB_DASK_SCHEDULER) instead",
+            param_hint="--workers",
+        )
+    if reload:
+        raise typer.BadParameter("a reloader would run a second robot owner and job engine", param_hint="--reload")
     import uvicorn
 
     from burrowlab.app import create_app

@@ -78,7 +78,8 @@ class JobEngine:
                 n_workers=self._n_workers,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                host="127.0.0.1",  # nothing of the embedded cluster listens beyond this machine
+                dashboard_address="127.0.0.1:0",
                 env=self._worker_env,
                 silence_logs=logging.WARNING,
             )

@@ -99,7 +99,7 @@ def train_height_model(
             loss.backward()
             optimiser.step()
             samples = float(train_t.mask[pick].sum())
-            total, weight = total + float(loss) * samples, weight + samples
+            total, weight = total + loss.item() * samples, weight + samples
         model.eval()
         with torch.no_grad():
             val_loss = float(_masked_mse(model(val_t.inputs), val_t.targets, val_t.mask))
