@@ -9,11 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
-
 from burrowlab.app import create_app
 from burrowlab.config import Settings
 from burrowlab.single import AlreadyRunning
+from fastapi.testclient import TestClient
+
 from tests.conftest import wait_for
 from tests.learning.test_api import finished_trials, train, wait_for_model
 from tests.test_crash import free_port

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-
 from burrowlab.learning.config import HeightModelConfig
 from burrowlab.learning.dataset import Normaliser, TrialData, split_by_trial, to_tensors
 from burrowlab.learning.model import HeightModel

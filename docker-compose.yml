@@ -1,0 +1,52 @@
+# BurrowLab at scale: the API, a Dask scheduler, N Dask workers and PostgreSQL.
+#   docker compose up --build --scale worker=4
+# The API is published on loopback only: it has no access control of its own yet.
+services:
+  db:
+    image: postgres:16
+    environment:
+      POSTGRES_USER: burrowlab
+      POSTGRES_PASSWORD: burrowlab
+      POSTGRES_DB: burrowlab
+    volumes:
+      - pgdata:/var/lib/postgresql/data
+    healthcheck:
+      test: ["CMD-SHELL", "pg_isready -U burrowlab"]
+      interval: 5s
+      retries: 10
+
+  scheduler:
+    build: .
+    image: burrowlab:latest
+    command: ["dask", "scheduler", "--host", "0.0.0.0", "--port", "8786", "--no-dashboard"]
+
+  worker:
+    image: burrowlab:latest
+    command: ["dask", "worker", "tcp://scheduler:8786", "--nthreads", "1", "--no-dashboard"]
+    environment:
+      OMP_NUM_THREADS: "1"
+    depends_on:
+      - scheduler
+    deploy:
+      replicas: 2
+
+  api:
+    image: burrowlab:latest
+    command: ["burrowlab", "serve", "--host", "0.0.0.0", "--port", "8000"]
+    environment:
+      BURROWLAB_DATABASE_URL: postgresql+psycopg://burrowlab:burrowlab@db:5432/burrowlab
+      BURROWLAB_DASK_SCHEDULER: tcp://scheduler:8786
+      BURROWLAB_DATA_DIR: /data
+    volumes:
+      - data:/data
+    ports:
+      - "127.0.0.1:8000:8000"
+    depends_on:
+      db:
+        condition: service_healthy
+      scheduler:
+        condition: service_started
+
+volumes:
+  pgdata:
+  data:
