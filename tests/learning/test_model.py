@@ -97,3 +97,9 @@ def test_the_digest_depends_on_trials_and_sample_counts():
     assert data.digest() == same.digest()
     shorter = TrialData(data.trial_ids, data.strategies, [x[:-1] for x in data.inputs], [y[:-1] for y in data.heights])
     assert shorter.digest() != data.digest()
+
+
+def test_held_out_trials_are_predicted_well_below_the_spread_of_heights():
+    data = simulated_trials(30, seconds=60)
+    result = train_height_model(data, config=HeightModelConfig(validation_fraction=0.2), epochs=80, seed=1)
+    assert result.validation_rmse_cm < 0.7 * result.height_sd_cm, (result.validation_rmse_cm, result.height_sd_cm)
