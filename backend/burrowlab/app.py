@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import AsyncIterator
-from contextlib import asynccontextmanager
+from contextlib import AsyncExitStack, asynccontextmanager
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -47,36 +47,39 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        lock = InstanceLock(settings.data_dir)
-        lock.acquire()
-        migrate(settings.sqlalchemy_url)
-        engine = make_engine(settings.sqlalchemy_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
-        app.state.settings = settings
-        app.state.sessions = make_sessionmaker(engine)
-        app.state.engine = JobEngine(
-            sessions=app.state.sessions,
-            kinds={TRAIN_KIND: make_train_kind(models_dir=settings.models_dir, torch_threads=settings.torch_threads)},
-            scheduler_address=settings.dask_scheduler,
-            n_workers=settings.dask_workers,
-            worker_env=thread_limits(settings.torch_threads),
-            cancel_grace_s=settings.job_cancel_grace_s,
-        )
-        await run_in_threadpool(app.state.engine.start)
-        app.state.runner = TrialRunner(
-            sessions=app.state.sessions,
-            robot=make_robot(settings),
-            flush_interval_s=settings.flush_interval_s,
-            poll_s=settings.queue_poll_s,
-        )
-        app.state.runner.start()
-        log.info("BurrowLab %s on robot %r, database %s", __version__, settings.robot, settings.sqlalchemy_url)
-        try:
+        # Whatever started is stopped again, in reverse order, also when a later step fails to start.
+        async with AsyncExitStack() as started:
+            lock = InstanceLock(settings.data_dir)
+            lock.acquire()
+            started.callback(lock.release)
+            migrate(settings.sqlalchemy_url)
+            engine = make_engine(settings.sqlalchemy_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
+            started.callback(engine.dispose)
+            app.state.settings = settings
+            app.state.sessions = make_sessionmaker(engine)
+            app.state.engine = JobEngine(
+                sessions=app.state.sessions,
+                kinds={
+                    TRAIN_KIND: make_train_kind(models_dir=settings.models_dir, torch_threads=settings.torch_threads)
+                },
+                scheduler_address=settings.dask_scheduler,
+                n_workers=settings.dask_workers,
+                worker_env=thread_limits(settings.torch_threads),
+                cancel_grace_s=settings.job_cancel_grace_s,
+                connect_timeout_s=settings.dask_connect_timeout_s,
+            )
+            started.push_async_callback(run_in_threadpool, app.state.engine.close)
+            await run_in_threadpool(app.state.engine.start)
+            app.state.runner = TrialRunner(
+                sessions=app.state.sessions,
+                robot=make_robot(settings),
+                flush_interval_s=settings.flush_interval_s,
+                poll_s=settings.queue_poll_s,
+            )
+            app.state.runner.start()
+            started.callback(app.state.runner.stop)
+            log.info("BurrowLab %s on robot %r, database %s", __version__, settings.robot, settings.sqlalchemy_url)
             yield
-        finally:
-            app.state.runner.stop()
-            await run_in_threadpool(app.state.engine.close)
-            engine.dispose()
-            lock.release()
 
     app = FastAPI(
         title="BurrowLab",

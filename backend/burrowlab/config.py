@@ -48,6 +48,7 @@ class Settings(BaseSettings):
     queue_poll_s: float = Field(0.1, gt=0.0, description="how often an idle runner looks for queued trials")
     sqlite_busy_timeout_ms: int = Field(5000, ge=0)
     dask_scheduler: str | None = Field(None, description="tcp://host:8786 of an existing cluster; unset: embedded")
+    dask_connect_timeout_s: float = Field(20.0, gt=0.0, description="how long to try reaching the scheduler")
     dask_workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
     torch_threads: int = Field(1, ge=1, le=256, description="torch threads in each worker")
     job_cancel_grace_s: float = Field(5.0, gt=0.0, description="how long a cancelled task may take to stop")

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from burrowlab.app import create_app
 from burrowlab.config import Settings
-from burrowlab.single import AlreadyRunning
+from burrowlab.single import AlreadyRunning, InstanceLock
 from fastapi.testclient import TestClient
 
 from tests.conftest import wait_for
@@ -94,3 +94,11 @@ def test_a_second_server_on_the_same_data_dir_refuses_to_start(make_client, make
     make_client()
     with pytest.raises(AlreadyRunning, match="already running"), TestClient(create_app(make_settings())):
         pass
+
+
+def test_an_unreachable_scheduler_is_a_clear_start_up_error(data_dir):
+    address = f"tcp://127.0.0.1:{free_port()}"
+    settings = Settings(data_dir=data_dir, sim_speed=0, dask_scheduler=address, dask_connect_timeout_s=1)
+    with pytest.raises(RuntimeError, match="BURROWLAB_DASK_SCHEDULER"), TestClient(create_app(settings)):
+        pass
+    InstanceLock(data_dir).acquire()  # the failed start let go of the data directory

@@ -98,6 +98,8 @@ def test_aliases_move_and_delete_removes_row_and_file(client, data_dir):
         ({"hyperparameters": {"learning_rate": 0}}, "learning_rate"),
         ({"trial_filter": {"strategies": ["plan9"]}}, "strategies"),
         ({"trial_filter": {"batch_ids": [999]}}, "trial_filter"),
+        ({"trial_filter": {"batch_ids": []}}, "trial_filter"),
+        ({"trial_filter": {"strategies": []}}, "trial_filter"),
         ({"trial_filter": {"trials": [1]}}, "trials"),
         ({"seed": -1}, "seed"),
         ({"colour": "blue"}, "colour"),

@@ -46,6 +46,7 @@ class JobEngine:
         n_workers: int = 2,
         worker_env: Mapping[str, str] | None = None,
         cancel_grace_s: float = 5.0,
+        connect_timeout_s: float = 20.0,
     ) -> None:
         self._sessions = sessions
         self.kinds = dict(kinds)
@@ -53,6 +54,7 @@ class JobEngine:
         self._n_workers = n_workers
         self._worker_env = dict(worker_env or {})
         self._cancel_grace_s = cancel_grace_s
+        self._connect_timeout_s = connect_timeout_s
         self.instance = f"burrowlab-{uuid.uuid4().hex[:12]}"
         self.topic = f"{self.instance}-events"
         self._cluster: Any = None
@@ -72,7 +74,12 @@ class JobEngine:
 
         dask.config.set({"distributed.worker.multiprocessing-method": "spawn"})
         if self.scheduler_address:
-            self.client = Client(self.scheduler_address, timeout="20s")
+            try:
+                self.client = Client(self.scheduler_address, timeout=f"{self._connect_timeout_s}s")
+            except OSError as error:
+                raise RuntimeError(
+                    f"cannot reach the Dask scheduler at {self.scheduler_address} (BURROWLAB_DASK_SCHEDULER): {error}"
+                ) from error
         else:
             self._cluster = LocalCluster(
                 n_workers=self._n_workers,
@@ -90,6 +97,7 @@ class JobEngine:
         self._recover()
 
     def close(self) -> None:
+        """Stop recording and disconnect; safe to call on an engine that never (fully) started."""
         for timer in self._timers:
             timer.cancel()
         self._inbox.put(("stop",))
@@ -97,8 +105,10 @@ class JobEngine:
             self._recorder.join(10)
         if self.client is not None:
             self.client.close()
+            self.client = None
         if self._cluster is not None:
             self._cluster.close()
+            self._cluster = None
 
     def _recover(self) -> None:
         with self._sessions.begin() as session:
