@@ -24,6 +24,8 @@ from burrowlab.jobs.engine import JobEngine
 from burrowlab.jobs.router import router as jobs_router
 from burrowlab.learning.router import router as models_router
 from burrowlab.learning.service import TRAIN_KIND, make_train_kind
+from burrowlab.planning.router import router as plans_router
+from burrowlab.planning.service import PLAN_KIND, make_plan_kind
 from burrowlab.single import InstanceLock
 from burrowlab.trials.router import router as trials_router
 from burrowlab.trials.runner import TrialRunner
@@ -60,7 +62,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.engine = JobEngine(
                 sessions=app.state.sessions,
                 kinds={
-                    TRAIN_KIND: make_train_kind(models_dir=settings.models_dir, torch_threads=settings.torch_threads)
+                    TRAIN_KIND: make_train_kind(models_dir=settings.models_dir, torch_threads=settings.torch_threads),
+                    PLAN_KIND: make_plan_kind(torch_threads=settings.torch_threads),
                 },
                 scheduler_address=settings.dask_scheduler,
                 n_workers=settings.dask_workers,
@@ -97,6 +100,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(calibrations_router)
     app.include_router(jobs_router)
     app.include_router(models_router)
+    app.include_router(plans_router)
 
     @app.get("/api/health", tags=["health"])
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:

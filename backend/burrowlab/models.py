@@ -4,6 +4,18 @@ from burrowlab.calibrations.models import Calibration
 from burrowlab.db import Base
 from burrowlab.jobs.models import Job, JobEvent
 from burrowlab.learning.models import HeightModelRecord, ModelAlias
+from burrowlab.planning.models import PlanRecord
 from burrowlab.trials.models import Batch, Sample, Trial
 
-__all__ = ["Base", "Batch", "Calibration", "HeightModelRecord", "Job", "JobEvent", "ModelAlias", "Sample", "Trial"]
+__all__ = [
+    "Base",
+    "Batch",
+    "Calibration",
+    "HeightModelRecord",
+    "Job",
+    "JobEvent",
+    "ModelAlias",
+    "PlanRecord",
+    "Sample",
+    "Trial",
+]

@@ -6,7 +6,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from burrowlab.learning.config import HeightModelConfig
 from burrowlab.learning.models import ModelStatus
-from burrowlab.robot.gaits import GaitStrategy
+from burrowlab.robot.gaits import TrialStrategy
 from burrowlab.timeutil import UtcDateTime
 
 PositiveId = Annotated[int, Field(ge=1, le=2**63 - 1)]
@@ -18,7 +18,7 @@ class TrialFilter(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     batch_ids: list[PositiveId] | None = Field(None, max_length=10_000)
-    strategies: list[GaitStrategy] | None = None
+    strategies: list[TrialStrategy] | None = None
 
 
 class TrainRequest(BaseModel):

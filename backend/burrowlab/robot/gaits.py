@@ -18,6 +18,8 @@ from burrowlab.robot.seeding import trial_streams
 
 GaitStrategy = Literal["random", "sinusoid", "epsilon_greedy"]
 STRATEGIES: tuple[GaitStrategy, ...] = ("random", "sinusoid", "epsilon_greedy")
+# A trial's strategy: one of the gaits above, or a planned sequence played back.
+TrialStrategy = Literal["random", "sinusoid", "epsilon_greedy", "plan"]
 
 Degrees = Annotated[float, Field(ge=0.0, le=360.0)]
 Amplitude = Annotated[float, Field(ge=0.0, le=120.0, description="yaw amplitude A, degrees")]
@@ -49,6 +51,13 @@ class EpsilonGreedyParams(GaitParams):
     sigma_deg: Degrees = Field(15.0, description="σ of exploratory yaw and of pitch, degrees")
     amplitude_deg: Amplitude = 30.0
     frequency_hz: Frequency = 0.2
+
+
+class PlanParams(GaitParams):
+    """Play a planned sequence back: row k is sample k's command (joint degrees); the last row is held after it."""
+
+    plan_id: int = Field(ge=1)
+    positions_deg: list[Annotated[list[float], Field(min_length=10, max_length=10)]] = Field(min_length=1)
 
 
 PARAMS_MODELS: dict[GaitStrategy, type[GaitParams]] = {
@@ -90,22 +99,28 @@ def epsilon_greedy_gait(params: EpsilonGreedyParams, rng: np.random.Generator, t
     return commands
 
 
-_GENERATORS: dict[GaitStrategy, Callable[[Any, np.random.Generator, np.ndarray], np.ndarray]] = {
+def plan_gait(params: PlanParams, rng: np.random.Generator, t: np.ndarray) -> np.ndarray:
+    positions = np.asarray(params.positions_deg, dtype=float)
+    return positions[np.minimum(np.arange(t.size), len(positions) - 1)]
+
+
+_GENERATORS: dict[TrialStrategy, Callable[[Any, np.random.Generator, np.ndarray], np.ndarray]] = {
+    "plan": plan_gait,
     "random": random_gait,
     "sinusoid": sinusoid_gait,
     "epsilon_greedy": epsilon_greedy_gait,
 }
 
 
-def parse_params(strategy: GaitStrategy, params: dict | GaitParams | None) -> GaitParams:
-    model = PARAMS_MODELS[strategy]
+def parse_params(strategy: TrialStrategy, params: dict | GaitParams | None) -> GaitParams:
+    model = PlanParams if strategy == "plan" else PARAMS_MODELS[strategy]
     if isinstance(params, model):
         return params
     return model.model_validate(params or {})
 
 
 def generate_commands(
-    strategy: GaitStrategy, params: dict | GaitParams | None, *, seed: int, n_samples: int, rate_hz: float
+    strategy: TrialStrategy, params: dict | GaitParams | None, *, seed: int, n_samples: int, rate_hz: float
 ) -> np.ndarray:
     """The trial's full command sequence: (n_samples, 10) joint degrees, clipped to ±120°."""
     typed = parse_params(strategy, params)

@@ -55,6 +55,7 @@ class Trial(Base):
     exit_reason: Mapped[str | None] = mapped_column()
     calibration_id: Mapped[int | None] = mapped_column(ForeignKey("calibrations.id"))
     robot: Mapped[str | None] = mapped_column()
+    plan_id: Mapped[int | None] = mapped_column(ForeignKey("plans.id", ondelete="SET NULL"), index=True)
     created_at: Mapped[datetime] = mapped_column(server_default=func.current_timestamp())
     started_at: Mapped[datetime | None] = mapped_column()
     finished_at: Mapped[datetime | None] = mapped_column()

@@ -8,7 +8,7 @@ from fastapi.responses import StreamingResponse
 from burrowlab.api_types import MAX_DB_INT, IdPath, IdQuery, Limit, Offset
 from burrowlab.deps import RunnerDep, SessionDep, SessionmakerDep
 from burrowlab.errors import Invalid
-from burrowlab.robot.gaits import PARAMS_MODELS, GaitStrategy
+from burrowlab.robot.gaits import PARAMS_MODELS, TrialStrategy
 from burrowlab.trials import export
 from burrowlab.trials import service as trials
 from burrowlab.trials.columns import SAMPLE_VALUE_COLUMNS
@@ -88,7 +88,7 @@ def cancel_batch(batch_id: IdPath, session: SessionDep) -> BatchCancelled:
 def list_trials(
     session: SessionDep,
     batch_id: IdQuery = None,
-    strategy: GaitStrategy | None = None,
+    strategy: TrialStrategy | None = None,
     status: TrialStatus | None = None,
     limit: Limit = 100,
     offset: Offset = 0,
@@ -155,7 +155,7 @@ def dataset_csv(
     sessions: SessionmakerDep,
     session: SessionDep,
     batch_id: IdQuery = None,
-    strategy: GaitStrategy | None = None,
+    strategy: TrialStrategy | None = None,
     trial_ids: Annotated[list[str] | None, Query(description="ids, repeated or comma-separated")] = None,
 ) -> StreamingResponse:
     """Every sample of the trials that match all the filters given (all trials when none is)."""

@@ -118,6 +118,7 @@ class TrialRead(_Read):
     exit_reason: str | None
     calibration_id: int | None
     robot: str | None
+    plan_id: int | None = Field(None, description="the plan this trial executed (strategy 'plan')")
     created_at: UtcDateTime
     started_at: UtcDateTime | None
     finished_at: UtcDateTime | None

@@ -8,7 +8,7 @@ from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
 from burrowlab.errors import NotFound
-from burrowlab.robot.gaits import GaitStrategy
+from burrowlab.robot.gaits import PlanParams, TrialStrategy
 from burrowlab.timeutil import utcnow
 from burrowlab.trials.models import Batch, Sample, Trial, TrialStatus
 from burrowlab.trials.presets import PRESETS, PlannedTrial
@@ -53,6 +53,38 @@ def create_batch(session: Session, *, request: GaitBatch | PresetBatch) -> Batch
         for i, p in enumerate(planned)
     ]
     session.add_all(trials)
+    session.flush()
+    return batch
+
+
+def create_playback_batch(session: Session, *, params: PlanParams, count: int, seed: int, rate_hz: float) -> Batch:
+    """Queue ``count`` executions of a planned sequence, one sample per planned step, in fresh beds."""
+    steps = len(params.positions_deg)
+    batch = Batch(
+        strategy="plan",
+        preset=None,
+        params={"plan_id": params.plan_id},
+        count=count,
+        seed=seed,
+        duration_s=steps / rate_hz,
+        rate_hz=rate_hz,
+    )
+    session.add(batch)
+    session.flush()
+    session.add_all(
+        Trial(
+            batch_id=batch.id,
+            index_in_batch=i,
+            strategy="plan",
+            params=params.model_dump(),
+            seed=seed + i,
+            rate_hz=rate_hz,
+            duration_s=steps / rate_hz,
+            status=TrialStatus.queued,
+            plan_id=params.plan_id,
+        )
+        for i in range(count)
+    )
     session.flush()
     return batch
 
@@ -107,7 +139,7 @@ def list_trials(
     session: Session,
     *,
     batch_id: int | None = None,
-    strategy: GaitStrategy | None = None,
+    strategy: TrialStrategy | None = None,
     status: TrialStatus | None = None,
     limit: int = 100,
     offset: int = 0,

@@ -1,0 +1,91 @@
+from __future__ import annotations
+
+import csv
+import io
+
+from fastapi import APIRouter, BackgroundTasks
+from fastapi.responses import Response
+
+from burrowlab.api_types import IdPath, Limit, Offset
+from burrowlab.deps import EngineDep, RunnerDep, SessionDep
+from burrowlab.planning import service as plans
+from burrowlab.planning.schemas import (
+    ExecuteAccepted,
+    ExecuteRequest,
+    PlanAccepted,
+    PlanBurstAccepted,
+    PlanBurstCreate,
+    PlanCreate,
+    PlanDetail,
+    PlanRead,
+)
+from burrowlab.robot.body import MOTOR_NAMES
+from burrowlab.trials import service as trials
+
+router = APIRouter(prefix="/api/plans", tags=["plans"])
+
+
+@router.post("", status_code=202, response_model=PlanAccepted)
+def create_plan(
+    request: PlanCreate, session: SessionDep, engine: EngineDep, background: BackgroundTasks
+) -> PlanAccepted:
+    """Plan a motor sequence to a target height with the paper's TNC method, as a job."""
+    (record,) = plans.create_plans(session, requests=[request])
+    background.add_task(engine.submit, record.job_id)
+    return PlanAccepted(plan_id=record.id, job_id=record.job_id)
+
+
+@router.post("/burst", status_code=202, response_model=PlanBurstAccepted)
+def create_plan_burst(
+    request: PlanBurstCreate, session: SessionDep, engine: EngineDep, background: BackgroundTasks
+) -> PlanBurstAccepted:
+    """Several plans in one job, optimised together in one vectorised pass (same steps, same model)."""
+    records = plans.create_plans(session, requests=request.requests, loc_prefix=("body", "requests"))
+    background.add_task(engine.submit, records[0].job_id)
+    return PlanBurstAccepted(plan_ids=[r.id for r in records], job_id=records[0].job_id)
+
+
+@router.get("", response_model=list[PlanRead])
+def list_plans(session: SessionDep, limit: Limit = 100, offset: Offset = 0) -> list[PlanRead]:
+    return [PlanRead.model_validate(p) for p in plans.list_plans(session, limit=limit, offset=offset)]
+
+
+@router.get("/{plan_id}.csv", response_class=Response)
+def plan_csv(plan_id: IdPath, session: SessionDep) -> Response:
+    """One row per step: the ten joint angles (degrees) and the predicted middle height."""
+    record = plans.get_plan(session, plan_id=plan_id)
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(["step", *MOTOR_NAMES, "predicted_height_mid_cm"])
+    for step, (row, height) in enumerate(
+        zip(record.positions_deg or [], record.predicted_height_cm or [], strict=True)
+    ):
+        writer.writerow([step, *row, height])
+    headers = {"Content-Disposition": f'attachment; filename="plan-{plan_id}.csv"'}
+    return Response(out.getvalue(), media_type="text/csv", headers=headers)
+
+
+@router.get("/{plan_id}", response_model=PlanDetail)
+def get_plan(plan_id: IdPath, session: SessionDep) -> PlanDetail:
+    """The plan, and for each execution its measured middle height against the prediction."""
+    record = plans.get_plan(session, plan_id=plan_id)
+    detail = PlanDetail.model_validate(record)
+    detail.executions = plans.executions(session, plan=record)
+    return detail
+
+
+@router.post("/{plan_id}/execute", status_code=201, response_model=ExecuteAccepted)
+def execute_plan(
+    plan_id: IdPath,
+    session: SessionDep,
+    runner: RunnerDep,
+    background: BackgroundTasks,
+    request: ExecuteRequest | None = None,
+) -> ExecuteAccepted:
+    """Queue trials (strategy "plan") that play the positions at the plan's rate; 409 unless the plan is ready."""
+    request = request or ExecuteRequest()
+    batch = plans.execute(session, plan_id=plan_id, count=request.count, seed=request.seed)
+    background.add_task(runner.notify)
+    return ExecuteAccepted(
+        plan_id=plan_id, batch_id=batch.id, trial_ids=trials.trial_ids_of(session, batch_id=batch.id)
+    )
