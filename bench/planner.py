@@ -44,6 +44,10 @@ def main() -> None:
     single = plan(model, normaliser, request)
     single_s = time.perf_counter() - start
 
+    start = time.perf_counter()
+    scipy_budget = plan(model, normaliser, request, max_evaluations_per_step=100)
+    scipy_budget_s = time.perf_counter() - start
+
     requests = [PlanRequest(target_height_cm=15.0, steps=STEPS, seed=s) for s in range(BURST)]
     start = time.perf_counter()
     burst = plan_batch(model, normaliser, requests)
@@ -53,7 +57,10 @@ def main() -> None:
     print(f"  naive (finite differences, whole sequence): {naive_s:8.2f} s/plan, {naive.evaluations:6d} evaluations")
     print(f"  ours, one plan                            : {single_s:8.3f} s/plan, {single.evaluations:6d} evaluations")
     print(f"  ours, burst of {BURST}, planned together       : {burst_s:8.4f} s/plan")
-    for name, result in (("naive", naive), ("single", single), ("burst[0]", burst[0])):
+    print(
+        f"  ours, one plan, scipy's budget (100/step)   : {scipy_budget_s:8.3f} s/plan ({naive_s / scipy_budget_s:.0f}x)"
+    )
+    for name, result in (("naive", naive), ("single", single), ("budget100", scipy_budget), ("burst[0]", burst[0])):
         print(
             f"  {name:>8}: mean objective {result.start_objective.mean():9.2f} at the start of a step -> "
             f"{result.final_objective.mean():9.2f} at its end"

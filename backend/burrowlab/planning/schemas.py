@@ -22,6 +22,7 @@ class PlanCreate(BaseModel):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     method: Literal["paper_tnc"] = "paper_tnc"
     rate_hz: float = Field(2.53, gt=0.0, le=100.0, description="the rate its execution plays the steps at")
+    max_evaluations_per_step: int = Field(25, ge=1, le=10_000, description="TNC's budget; scipy's default is 100")
 
 
 class PlanBurstCreate(BaseModel):

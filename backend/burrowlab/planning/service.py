@@ -140,7 +140,13 @@ def make_plan_kind(*, torch_threads: int) -> JobKind:
         weights = Path(model.weights_path).read_bytes()
         if hashlib.sha256(weights).hexdigest() != model.weights_sha256:
             raise RuntimeError(f"the weights file of model {model.id} does not match its checksum")
-        requests = [PlanRequest(r.target_height_cm, r.steps, r.perturb_scale, r.seed) for r in records]
+        budget = {
+            int(i): r["max_evaluations_per_step"]
+            for i, r in zip(job.params["plan_ids"], job.params["requests"], strict=True)
+        }
+        requests = [
+            PlanRequest(r.target_height_cm, r.steps, r.perturb_scale, r.seed, budget.get(r.id, 25)) for r in records
+        ]
         return PlanPayload(weights=weights, requests=requests, torch_threads=torch_threads)
 
     def on_success(session: Session, job: Job, result: list[dict]) -> None:

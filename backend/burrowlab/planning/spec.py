@@ -11,3 +11,6 @@ class PlanRequest:
     steps: int = 130
     perturb_scale: float = 20.0
     seed: int = 0
+    # TNC's function-evaluation budget per step. scipy's default for 10 variables is 100; with exact gradients
+    # 25 reach the same plans in prediction (docs/decisions.md), four times faster.
+    max_evaluations_per_step: int = 25

@@ -181,7 +181,7 @@ def plan_batch(
     normaliser: Normaliser,
     requests: Sequence[PlanRequest],
     *,
-    max_evaluations_per_step: int = 25,
+    max_evaluations_per_step: int | None = None,
     progress=None,  # type: ignore[no-untyped-def]
 ) -> list[Plan]:
     """Plan several requests together (all must have the same number of steps); one of them is just a plan."""
@@ -190,6 +190,7 @@ def plan_batch(
     steps = requests[0].steps
     if any(r.steps != steps for r in requests):
         raise ValueError("requests planned together must have the same number of steps")
+    budget = max_evaluations_per_step or max(r.max_evaluations_per_step for r in requests)
     started = time.perf_counter()
     batch = len(requests)
     state = IncrementalModel(model, normaliser, batch)
@@ -223,7 +224,7 @@ def plan_batch(
             jac=True,
             method="TNC",
             bounds=bounds,
-            options={"maxfun": max_evaluations_per_step},
+            options={"maxfun": budget},
         )
         chosen = np.clip(result.x.reshape(batch, N_MOTORS), SERVO_LOW, SERVO_HIGH)
         final_f[:, k] = per_plan_objective(chosen)
