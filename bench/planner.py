@@ -57,9 +57,8 @@ def main() -> None:
     print(f"  naive (finite differences, whole sequence): {naive_s:8.2f} s/plan, {naive.evaluations:6d} evaluations")
     print(f"  ours, one plan                            : {single_s:8.3f} s/plan, {single.evaluations:6d} evaluations")
     print(f"  ours, burst of {BURST}, planned together       : {burst_s:8.4f} s/plan")
-    print(
-        f"  ours, one plan, scipy's budget (100/step)   : {scipy_budget_s:8.3f} s/plan ({naive_s / scipy_budget_s:.0f}x)"
-    )
+    ratio = naive_s / scipy_budget_s
+    print(f"  ours, one plan, scipy's budget (100/step)   : {scipy_budget_s:8.3f} s/plan ({ratio:.0f}x)")
     for name, result in (("naive", naive), ("single", single), ("budget100", scipy_budget), ("burst[0]", burst[0])):
         print(
             f"  {name:>8}: mean objective {result.start_objective.mean():9.2f} at the start of a step -> "

@@ -140,12 +140,9 @@ def make_plan_kind(*, torch_threads: int) -> JobKind:
         weights = Path(model.weights_path).read_bytes()
         if hashlib.sha256(weights).hexdigest() != model.weights_sha256:
             raise RuntimeError(f"the weights file of model {model.id} does not match its checksum")
-        budget = {
-            int(i): r["max_evaluations_per_step"]
-            for i, r in zip(job.params["plan_ids"], job.params["requests"], strict=True)
-        }
         requests = [
-            PlanRequest(r.target_height_cm, r.steps, r.perturb_scale, r.seed, budget.get(r.id, 25)) for r in records
+            PlanRequest(r.target_height_cm, r.steps, r.perturb_scale, r.seed, asked["max_evaluations_per_step"])
+            for r, asked in zip(records, job.params["requests"], strict=True)
         ]
         return PlanPayload(weights=weights, requests=requests, torch_threads=torch_threads)
 
