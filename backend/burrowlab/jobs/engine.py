@@ -238,24 +238,29 @@ class JobEngine:
                 result_status, error_text = JobStatus.cancelled, "cancelled by force"
         except Exception as error:  # e.g. a result that cannot be fetched from a dead worker
             result_status, error_text = JobStatus.failed, f"{type(error).__name__}: {error}"
+        try:
+            self._finish(job_id, attempt, result_status, result, error_text)
+        except Exception as error:
+            # Storing the result failed (a full disk, say): nothing of it was committed; the job fails.
+            log.exception("job %d: storing its result failed", job_id)
+            self._fail(job_id, f"storing the result failed: {type(error).__name__}: {error}")
+
+    def _finish(self, job_id: int, attempt: int, status: JobStatus, result: Any, error_text: str | None) -> None:
+        # No savepoints here: in SQLite's WAL mode a transaction that reads before it writes cannot wait for the
+        # write lock, and a SAVEPOINT would open one before the first read.
         with self._sessions.begin() as session:
             job = session.get(Job, job_id)
             if job is None or job.attempts != attempt or job.status in JOB_FINISHED:
                 return
-            if result_status == JobStatus.cancelled and not job.cancel_requested:
-                result_status, error_text = JobStatus.failed, "the cluster dropped the task"
-            if result_status == JobStatus.succeeded and job.cancel_requested:
-                result_status, error_text = JobStatus.cancelled, "cancelled (the task had already finished)"
-            if result_status == JobStatus.succeeded:
-                try:
-                    with session.begin_nested():
-                        self._kind(job).on_success(session, job, result)
-                except Exception as error:
-                    log.exception("job %d: storing its result failed", job_id)
-                    result_status, error_text = JobStatus.failed, f"storing the result failed: {error}"
-            jobs.finish(session, job, status=result_status, error=error_text)
-            if result_status != JobStatus.succeeded:
-                self._kind(job).on_failure(session, job, result_status)
+            if status == JobStatus.cancelled and not job.cancel_requested:
+                status, error_text = JobStatus.failed, "the cluster dropped the task"
+            if status == JobStatus.succeeded and job.cancel_requested:
+                status, error_text = JobStatus.cancelled, "cancelled (the task had already finished)"
+            if status == JobStatus.succeeded:
+                self._kind(job).on_success(session, job, result)
+            jobs.finish(session, job, status=status, error=error_text)
+            if status != JobStatus.succeeded:
+                self._kind(job).on_failure(session, job, status)
 
     def _fail(self, job_id: int, error: str) -> None:
         with self._sessions.begin() as session:
