@@ -24,6 +24,8 @@ from burrowlab.jobs.engine import JobEngine
 from burrowlab.jobs.router import router as jobs_router
 from burrowlab.learning.router import router as models_router
 from burrowlab.learning.service import TRAIN_KIND, make_train_kind
+from burrowlab.planning.loops import LoopDriver
+from burrowlab.planning.router import loops_router
 from burrowlab.planning.router import router as plans_router
 from burrowlab.planning.service import PLAN_KIND, make_plan_kind
 from burrowlab.single import InstanceLock
@@ -81,6 +83,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             )
             app.state.runner.start()
             started.callback(app.state.runner.stop)
+            app.state.loop_driver = LoopDriver(
+                sessions=app.state.sessions, submit_job=app.state.engine.submit, notify_runner=app.state.runner.notify
+            )
+            app.state.loop_driver.start()
+            started.callback(app.state.loop_driver.stop)
             log.info("BurrowLab %s on robot %r, database %s", __version__, settings.robot, settings.sqlalchemy_url)
             yield
 
@@ -101,6 +108,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(jobs_router)
     app.include_router(models_router)
     app.include_router(plans_router)
+    app.include_router(loops_router)
 
     @app.get("/api/health", tags=["health"])
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:

@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from burrowlab.config import Settings
 from burrowlab.jobs.engine import JobEngine
+from burrowlab.planning.loops import LoopDriver
 from burrowlab.trials.runner import TrialRunner
 
 
@@ -35,8 +36,13 @@ def get_engine(request: Request) -> JobEngine:
     return request.app.state.engine
 
 
+def get_loop_driver(request: Request) -> LoopDriver:
+    return request.app.state.loop_driver
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 SessionDep = Annotated[Session, Depends(get_session, scope="function")]  # commit before replying
 SessionmakerDep = Annotated[sessionmaker, Depends(get_sessionmaker)]
 RunnerDep = Annotated[TrialRunner, Depends(get_runner)]
 EngineDep = Annotated[JobEngine, Depends(get_engine)]
+LoopDriverDep = Annotated[LoopDriver, Depends(get_loop_driver)]

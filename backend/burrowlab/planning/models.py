@@ -40,3 +40,45 @@ class PlanRecord(Base):
     seconds: Mapped[float | None] = mapped_column()
     created_at: Mapped[datetime] = mapped_column(server_default=func.current_timestamp())
     finished_at: Mapped[datetime | None] = mapped_column()
+
+
+class LoopStatus(enum.StrEnum):
+    running = "running"
+    succeeded = "succeeded"
+    failed = "failed"
+    cancelled = "cancelled"
+
+
+class LoopPhase(enum.StrEnum):
+    plan = "plan"  # next: request a plan with the current model
+    planning = "planning"
+    executing = "executing"
+    training = "training"
+    done = "done"
+
+
+class LearningLoop(Base):
+    """The paper's "updated in a reinforcement learning style": plan → execute → retrain on everything → again."""
+
+    __tablename__ = "loops"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    target_height_cm: Mapped[float] = mapped_column()
+    rounds: Mapped[int] = mapped_column()
+    executions_per_round: Mapped[int] = mapped_column()
+    steps: Mapped[int] = mapped_column()
+    seed: Mapped[int] = mapped_column()
+    epochs: Mapped[int] = mapped_column()
+    status: Mapped[LoopStatus] = mapped_column(
+        Enum(LoopStatus, native_enum=False, length=16, validate_strings=True), default=LoopStatus.running
+    )
+    phase: Mapped[LoopPhase] = mapped_column(
+        Enum(LoopPhase, native_enum=False, length=16, validate_strings=True), default=LoopPhase.plan
+    )
+    current_round: Mapped[int] = mapped_column(default=1)
+    model_id: Mapped[int | None] = mapped_column(ForeignKey("models.id", ondelete="SET NULL"))
+    # One entry per round: model, plan, trials, hit rate, the model's error on them, the retrained model.
+    history: Mapped[list[dict]] = mapped_column(JSON, default=list)
+    error: Mapped[str | None] = mapped_column()
+    created_at: Mapped[datetime] = mapped_column(server_default=func.current_timestamp())
+    finished_at: Mapped[datetime | None] = mapped_column()

@@ -7,11 +7,14 @@ from fastapi import APIRouter, BackgroundTasks
 from fastapi.responses import Response
 
 from burrowlab.api_types import IdPath, Limit, Offset
-from burrowlab.deps import EngineDep, RunnerDep, SessionDep
+from burrowlab.deps import EngineDep, LoopDriverDep, RunnerDep, SessionDep
+from burrowlab.planning import loops
 from burrowlab.planning import service as plans
 from burrowlab.planning.schemas import (
     ExecuteAccepted,
     ExecuteRequest,
+    LoopCreate,
+    LoopRead,
     PlanAccepted,
     PlanBurstAccepted,
     PlanBurstCreate,
@@ -23,6 +26,7 @@ from burrowlab.robot.body import MOTOR_NAMES
 from burrowlab.trials import service as trials
 
 router = APIRouter(prefix="/api/plans", tags=["plans"])
+loops_router = APIRouter(prefix="/api/loops", tags=["loops"])
 
 
 @router.post("", status_code=202, response_model=PlanAccepted)
@@ -89,3 +93,29 @@ def execute_plan(
     return ExecuteAccepted(
         plan_id=plan_id, batch_id=batch.id, trial_ids=trials.trial_ids_of(session, batch_id=batch.id)
     )
+
+
+@loops_router.post("", status_code=201, response_model=LoopRead)
+def start_loop(
+    request: LoopCreate, session: SessionDep, driver: LoopDriverDep, background: BackgroundTasks
+) -> LoopRead:
+    """Plan → execute → retrain on all data → plan again, for a number of rounds; each round is jobs and trials."""
+    loop = loops.start_loop(session, **request.model_dump())
+    background.add_task(driver.notify)
+    return LoopRead.model_validate(loop)
+
+
+@loops_router.get("", response_model=list[LoopRead])
+def list_loops(session: SessionDep) -> list[LoopRead]:
+    return [LoopRead.model_validate(loop) for loop in loops.list_loops(session)]
+
+
+@loops_router.get("/{loop_id}", response_model=LoopRead)
+def get_loop(loop_id: IdPath, session: SessionDep) -> LoopRead:
+    return LoopRead.model_validate(loops.get_loop(session, loop_id=loop_id))
+
+
+@loops_router.post("/{loop_id}/cancel", response_model=LoopRead)
+def cancel_loop(loop_id: IdPath, session: SessionDep) -> LoopRead:
+    """Stop advancing the loop; 409 if it has ended."""
+    return LoopRead.model_validate(loops.cancel_loop(session, loop_id=loop_id))

@@ -4,7 +4,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from burrowlab.planning.models import PlanStatus
+from burrowlab.planning.models import LoopPhase, LoopStatus, PlanStatus
 from burrowlab.timeutil import UtcDateTime
 
 BED_DEPTH_CM = 61.0
@@ -90,3 +90,35 @@ class ExecuteAccepted(BaseModel):
     plan_id: int
     batch_id: int
     trial_ids: list[int]
+
+
+class LoopCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, protected_namespaces=())
+
+    target_height_cm: float = Field(15.0, gt=0.0, lt=BED_DEPTH_CM)
+    rounds: int = Field(3, ge=1, le=100)
+    executions_per_round: int = Field(5, ge=1, le=100)
+    steps: int = Field(130, ge=1, le=1000)
+    seed: int = Field(0, ge=0, le=2**32 - 1)
+    epochs: int = Field(100, ge=1, le=10_000, description="for each retraining")
+    model_id: int | None = Field(None, ge=1, description='model of the first round; default: alias "champion"')
+
+
+class LoopRead(BaseModel):
+    model_config = ConfigDict(from_attributes=True, protected_namespaces=())
+
+    id: int
+    target_height_cm: float
+    rounds: int
+    executions_per_round: int
+    steps: int
+    seed: int
+    epochs: int
+    status: LoopStatus
+    phase: LoopPhase
+    current_round: int
+    model_id: int | None
+    history: list[dict] = Field(description="per round: model, plan, trials, hit_rate, model_rmse_cm, retrained model")
+    error: str | None
+    created_at: UtcDateTime
+    finished_at: UtcDateTime | None

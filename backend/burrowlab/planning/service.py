@@ -34,7 +34,7 @@ class PlanNotFound(NotFound):
         super().__init__(f"plan {plan_id} not found")
 
 
-def _model_for(session: Session, model_id: int | None, loc: tuple) -> HeightModelRecord:
+def model_for(session: Session, model_id: int | None, loc: tuple) -> HeightModelRecord:
     try:
         record = (
             models.resolve_alias(session, alias=DEFAULT_ALIAS)
@@ -57,7 +57,7 @@ def create_plans(
     chosen = []
     for i, request in enumerate(requests):
         loc = (*loc_prefix, "model_id") if len(requests) == 1 else (*loc_prefix, i, "model_id")
-        chosen.append(_model_for(session, request.model_id, loc))
+        chosen.append(model_for(session, request.model_id, loc))
     if len({m.id for m in chosen}) > 1:
         raise Invalid("plans requested together must use the same model", loc=(*loc_prefix, "model_id"))
     job = jobs.create_job(session, kind=PLAN_KIND, params={"requests": [r.model_dump() for r in requests]})
