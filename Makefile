@@ -25,6 +25,8 @@ test: install  ## ruff, mypy on the pure code, then the whole suite (migrations 
 bench: install
 	$(BIN)/python bench/sim.py
 	$(BIN)/python bench/export.py
+	$(BIN)/python bench/train.py
+	$(BIN)/python bench/planner.py
 
 campaign: install  ## the paper's 270 trials, headless, into ./out/campaign
 	$(BIN)/burrowlab campaign --preset paper --out out/campaign
