@@ -112,11 +112,12 @@ def main() -> None:
                 loop = wait(client, f"/api/loops/{loop['id']}", lambda lp: lp["status"] != "running", 3600)
                 print(f"learning loop {loop['id']} ({loop['status']}):")
                 for entry in loop["history"]:
+                    nan = float("nan")
+                    predicted, measured = entry.get("predicted_final_cm", nan), entry.get("mean_final_cm", nan)
                     print(
-                        f"  round {entry['round']}: predicted final {entry.get('predicted_final_cm', float('nan')):.1f} cm, "
-                        f"measured final {entry.get('mean_final_cm', float('nan')):.1f} cm, hit rate "
-                        f"{entry.get('hit_rate', float('nan')):.0%}, model RMSE on the executions "
-                        f"{entry.get('model_rmse_cm', float('nan')):.2f} cm"
+                        f"  round {entry['round']}: predicted final {predicted:.1f} cm, measured final {measured:.1f}"
+                        f" cm, hit rate {entry.get('hit_rate', nan):.0%}, model RMSE on the executions "
+                        f"{entry.get('model_rmse_cm', nan):.2f} cm"
                     )
     print(f"figure: {args.out / 'paper_results.png'}")
 
