@@ -24,6 +24,8 @@ from burrowlab.jobs.engine import JobEngine
 from burrowlab.jobs.router import router as jobs_router
 from burrowlab.learning.router import router as models_router
 from burrowlab.learning.service import TRAIN_KIND, make_train_kind
+from burrowlab.live.bus import LiveBus
+from burrowlab.live.router import router as live_router
 from burrowlab.planning.loops import LoopDriver
 from burrowlab.planning.router import loops_router
 from burrowlab.planning.router import router as plans_router
@@ -75,11 +77,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             )
             started.push_async_callback(run_in_threadpool, app.state.engine.close)
             await run_in_threadpool(app.state.engine.start)
+            app.state.bus = LiveBus()
             app.state.runner = TrialRunner(
                 sessions=app.state.sessions,
                 robot=make_robot(settings),
                 flush_interval_s=settings.flush_interval_s,
                 poll_s=settings.queue_poll_s,
+                publish=app.state.bus.publish,
             )
             app.state.runner.start()
             started.callback(app.state.runner.stop)
@@ -109,6 +113,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(models_router)
     app.include_router(plans_router)
     app.include_router(loops_router)
+    app.include_router(live_router)
 
     @app.get("/api/health", tags=["health"])
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:

@@ -81,8 +81,11 @@ class TrialRunner:
         robot: Robot,
         flush_interval_s: float = 1.0,
         poll_s: float = 0.1,
+        publish: Callable[..., object] | None = None,
     ) -> None:
         self._sessions = sessions
+        # Live consumers (the dashboard's bus) hear of every sample and state change; they must never block.
+        self._publish = publish or (lambda kind, **payload: None)
         self.robot = robot
         self._flush_interval_s = flush_interval_s
         self._poll_s = poll_s
@@ -127,14 +130,20 @@ class TrialRunner:
                 return QueueState.running, self._current_trial_id
             return QueueState.idle, None
 
+    def _announce_queue(self) -> None:
+        state, current = self.state()
+        self._publish("queue", state=str(state), current_trial_id=current)
+
     def pause(self) -> None:
         with self._lock:
             self._paused = True
+        self._announce_queue()
 
     def resume(self) -> None:
         with self._lock:
             self._paused = False
         self._wake.set()
+        self._announce_queue()
 
     def notify(self) -> None:
         """New trials were queued: look now rather than at the next poll."""
@@ -202,6 +211,8 @@ class TrialRunner:
         with self._lock:
             self._current_trial_id = plan.trial_id
             self._abort.clear()
+        self._publish("trial", trial_id=plan.trial_id, status="running", strategy=plan.strategy, exit_reason=None)
+        self._announce_queue()
         return plan
 
     def _execute(self, plan: TrialPlan) -> None:
@@ -223,6 +234,8 @@ class TrialRunner:
             self._record_end(trial_id, buffer, status, reason)
             with self._lock:
                 self._current_trial_id = None
+            self._publish("trial", trial_id=trial_id, status=str(status), strategy=plan.strategy, exit_reason=reason)
+            self._announce_queue()
 
     def _record_end(self, trial_id: int, buffer: list[SampleRow], status: TrialStatus, reason: str) -> None:
         for attempt in range(1, END_WRITE_ATTEMPTS + 1):
@@ -254,15 +267,24 @@ class TrialRunner:
                     return self._aborted()
             self.robot.advance_to(t_next)
             reading = self.robot.read()
-            buffer.append(
-                sample_row(
-                    trial_id=plan.trial_id,
-                    seq=seq,
-                    t_s=seq * period,
-                    command=commands[seq],
-                    reading=reading,
-                    k=plan.calibration_k,
-                )
+            row = sample_row(
+                trial_id=plan.trial_id,
+                seq=seq,
+                t_s=seq * period,
+                command=commands[seq],
+                reading=reading,
+                k=plan.calibration_k,
+            )
+            buffer.append(row)
+            self._publish(
+                "sample",
+                trial_id=plan.trial_id,
+                sample=seq,
+                t_s=row["t_s"],
+                n_samples=n,
+                cmd_deg=commands[seq].tolist(),
+                pos_deg=reading.positions_deg.tolist(),
+                heights_cm=[row[c] for c in HEIGHT_COLUMNS],
             )
             if time.monotonic() - last_flush >= self._flush_interval_s:
                 with self._sessions.begin() as session:
