@@ -61,6 +61,7 @@ def make_settings(data_dir: Path, dask_cluster: str) -> Callable[..., Settings]:
             "queue_poll_s": 0.02,
             "dask_scheduler": dask_cluster,
             "job_cancel_grace_s": 2.0,
+            "viser": False,  # tests/live and tests/e2e turn the 3D view on
         }
         return Settings(**{**defaults, **overrides})
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import AsyncExitStack, asynccontextmanager
+from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, RedirectResponse
+from fastapi.responses import HTMLResponse, JSONResponse
+from fastapi.staticfiles import StaticFiles
 from sqlalchemy import text
 from starlette.concurrency import run_in_threadpool
 
@@ -26,6 +28,7 @@ from burrowlab.learning.router import router as models_router
 from burrowlab.learning.service import TRAIN_KIND, make_train_kind
 from burrowlab.live.bus import LiveBus
 from burrowlab.live.router import router as live_router
+from burrowlab.live.scene import PoseScene
 from burrowlab.planning.loops import LoopDriver
 from burrowlab.planning.router import loops_router
 from burrowlab.planning.router import router as plans_router
@@ -41,6 +44,24 @@ def make_robot(settings: Settings) -> Robot:
     if settings.robot == "sim":
         return SimulatedRobot(speed=settings.sim_speed, geometry=settings.geometry)
     raise ValueError(f"unknown robot {settings.robot!r}")
+
+
+FRONTEND_MISSING = """<!doctype html><title>BurrowLab</title>
+<h1>BurrowLab is running; its dashboard is not built</h1>
+<p>The API works (see <a href="/docs">/docs</a>). To build the dashboard, install Node 20 and run
+<code>make frontend</code> (that is <code>cd frontend &amp;&amp; npm ci &amp;&amp; npm run build</code>);
+<code>make run</code> does it for you. It is served from <code>{path}</code>.</p>"""
+
+
+def install_frontend(app: FastAPI, dist: Path) -> None:
+    """Serve the built dashboard at /, or a page that says how to build it. API routes come first."""
+    if (dist / "index.html").is_file():
+        app.mount("/", StaticFiles(directory=dist, html=True), name="frontend")
+        return
+
+    @app.get("/", include_in_schema=False)
+    def frontend_missing() -> HTMLResponse:
+        return HTMLResponse(FRONTEND_MISSING.format(path=dist), status_code=503)
 
 
 def thread_limits(threads: int) -> dict[str, str]:
@@ -92,6 +113,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             )
             app.state.loop_driver.start()
             started.callback(app.state.loop_driver.stop)
+            app.state.scene = None
+            if settings.viser:
+                app.state.scene = PoseScene(
+                    bus=app.state.bus, geometry=settings.geometry, host=settings.host, port=settings.viser_port
+                )
+                await run_in_threadpool(app.state.scene.start)
+                started.callback(app.state.scene.stop)
             log.info("BurrowLab %s on robot %r, database %s", __version__, settings.robot, settings.sqlalchemy_url)
             yield
 
@@ -129,8 +157,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             "jobs": {"scheduler": app.state.engine.client.scheduler.address, "embedded": not current.dask_scheduler},
         }
 
-    @app.get("/", include_in_schema=False)
-    def root() -> RedirectResponse:
-        return RedirectResponse("/docs")
+    install_frontend(app, settings.frontend_dir)
 
     return app

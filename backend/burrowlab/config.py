@@ -51,6 +51,11 @@ class Settings(BaseSettings):
     dask_connect_timeout_s: float = Field(20.0, gt=0.0, description="how long to try reaching the scheduler")
     dask_workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
     torch_threads: int = Field(1, ge=1, le=256, description="torch threads in each worker")
+    viser: bool = Field(True, description="serve the 3D pose view (viser)")
+    viser_port: int = Field(
+        8081, ge=0, le=65535, description="viser's port (it moves up if taken; see /api/live/scene)"
+    )
+    frontend_dir: Path = Field(REPO_ROOT / "frontend" / "dist", description="the built dashboard")
     job_cancel_grace_s: float = Field(5.0, gt=0.0, description="how long a cancelled task may take to stop")
 
     @field_validator("segment_lengths_m")

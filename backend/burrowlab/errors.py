@@ -26,6 +26,10 @@ class Conflict(DomainError):
     status_code = 409
 
 
+class Unavailable(DomainError):
+    status_code = 503
+
+
 class Invalid(DomainError):
     """Input that passed schema validation but makes no sense together (rendered like FastAPI's 422)."""
 

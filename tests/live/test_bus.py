@@ -93,3 +93,23 @@ def test_bad_resume_parameters_are_refused(client, query):
 
     with pytest.raises(WebSocketDisconnect), client.websocket_connect(f"/api/live?{query}") as websocket:
         websocket.receive_json()
+
+
+def test_the_3d_view_follows_the_live_samples(make_client, tmp_path):
+    from tests.test_crash import free_port
+
+    client = make_client(sim_speed=20.0, viser=True, viser_port=free_port())
+    scene = client.get("/api/live/scene").json()
+    assert scene["port"] > 0 and scene["url"].endswith(f":{scene['port']}/")
+    import httpx
+
+    page = httpx.get(f"http://127.0.0.1:{scene['port']}/", timeout=10)
+    assert page.status_code == 200 and "<html" in page.text.lower()
+    before = scene["frames"]
+    batch = client.post("/api/batches", json={"strategy": "sinusoid", "count": 1, "duration_s": 10}).json()
+    wait_until_finished(client, batch["trial_ids"])
+    assert client.get("/api/live/scene").json()["frames"] > before
+
+
+def test_the_3d_view_can_be_off(client):
+    assert client.get("/api/live/scene").status_code == 503

@@ -9,8 +9,9 @@ from __future__ import annotations
 import asyncio
 from typing import Annotated
 
-from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
+from fastapi import APIRouter, Query, Request, WebSocket, WebSocketDisconnect
 
+from burrowlab.errors import Unavailable
 from burrowlab.live.bus import LiveBus
 from burrowlab.robot.body import MOTOR_NAMES
 
@@ -31,6 +32,16 @@ SCHEMA = {
     "trial": {"trial_id": "int", "status": "queued|running|succeeded|aborted|failed", "exit_reason": "str|null"},
     "queue": {"state": "idle|running|paused", "current_trial_id": "int|null"},
 }
+
+
+@router.get("/api/live/scene")
+def scene_address(request: Request) -> dict:
+    """Where the viser 3D view is served: the API's host name, viser's real port. 503 when it is off."""
+    scene = request.app.state.scene
+    if scene is None:
+        raise Unavailable("the 3D view is off (BURROWLAB_VISER=false)")
+    host = request.url.hostname or "127.0.0.1"
+    return {"url": f"{request.url.scheme}://{host}:{scene.port}/", "port": scene.port, "frames": scene.frames}
 
 
 @router.websocket("/api/live")

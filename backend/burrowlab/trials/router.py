@@ -9,7 +9,7 @@ from burrowlab.api_types import MAX_DB_INT, IdPath, IdQuery, Limit, Offset
 from burrowlab.deps import RunnerDep, SessionDep, SessionmakerDep
 from burrowlab.errors import Invalid
 from burrowlab.robot.gaits import PARAMS_MODELS, TrialStrategy
-from burrowlab.trials import export
+from burrowlab.trials import export, results
 from burrowlab.trials import service as trials
 from burrowlab.trials.columns import SAMPLE_VALUE_COLUMNS
 from burrowlab.trials.models import Batch, TrialStatus
@@ -164,6 +164,24 @@ def dataset_csv(
         trials.get_batch(session, batch_id=batch_id)
     query = export.samples_query(trial_ids=ids, batch_id=batch_id, strategy=strategy)
     return _csv_response(sessions, query, "samples.csv")
+
+
+@router.get("/results", tags=["results"])
+def results_bands(session: SessionDep) -> dict:
+    """The paper's figure as data: per strategy, middle height against motor actions, mean and sd over the
+    strategy's succeeded trials."""
+    return {
+        "bands": [
+            {
+                "strategy": band.strategy,
+                "n_trials": band.n_trials,
+                "actions": band.actions.tolist(),
+                "mean_cm": band.mean_cm.tolist(),
+                "sd_cm": band.sd_cm.tolist(),
+            }
+            for band in results.bands(results.stored_curves(session))
+        ]
+    }
 
 
 @router.get("/queue", response_model=QueueRead, tags=["queue"])
