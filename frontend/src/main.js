@@ -27,7 +27,8 @@ function route() {
   if (cleanup) cleanup();
   const page = document.getElementById("page");
   page.replaceChildren();
-  cleanup = render(page, rest) || null;
+  const result = render(page, rest); // a page may return its cleanup; async pages return a promise
+  cleanup = typeof result === "function" ? result : null;
 }
 
 function navigation() {

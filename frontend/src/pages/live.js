@@ -96,6 +96,7 @@ export function livePage(root) {
   }
   connect();
   refreshQueue();
+  window.burrowlabLive = { points: () => data.t.length }; // for the browser tests
   showPose(pose);
   const timer = setInterval(refreshQueue, 2000);
   return () => {

@@ -47,6 +47,7 @@ export async function schedulePage(root) {
     "form",
     {
       testid: "schedule-form",
+      novalidate: true, // the server validates; its messages are shown beside the fields
       onsubmit: (event) => {
         event.preventDefault();
         const values = {};

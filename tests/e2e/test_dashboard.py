@@ -1,0 +1,179 @@
+"""The dashboard in a real Chromium (Debian's, driven by Playwright) against a real server on loopback.
+
+Needs /usr/bin/chromium (`.ci/run` installs it) and the built front end (`make test` builds it). Screenshots of
+every page land in tests/e2e/artifacts/.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from urllib.parse import urlparse
+
+import httpx
+import pytest
+from playwright.sync_api import expect
+
+from tests.conftest import wait_for
+from tests.test_crash import free_port
+
+CHROMIUM = Path(os.environ.get("BURROWLAB_CHROMIUM", "/usr/bin/chromium"))
+DIST = Path(__file__).resolve().parents[2] / "frontend" / "dist" / "index.html"
+ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
+
+pytestmark = [
+    pytest.mark.skipif(not CHROMIUM.exists(), reason=f"NOT RUN: no Chromium at {CHROMIUM} (apt-get install chromium)"),
+    pytest.mark.skipif(not DIST.exists(), reason="NOT RUN: the front end is not built (make frontend)"),
+]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    data = tmp_path_factory.mktemp("e2e")
+    port, viser_port = free_port(), free_port()
+    env = {
+        **os.environ,
+        "BURROWLAB_DATA_DIR": str(data),
+        "BURROWLAB_PORT": str(port),
+        "BURROWLAB_SIM_SPEED": "10",
+        "BURROWLAB_VISER_PORT": str(viser_port),
+        "BURROWLAB_DASK_WORKERS": "1",
+    }
+    process = subprocess.Popen(
+        [sys.executable, "-m", "burrowlab", "serve"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    base = f"http://127.0.0.1:{port}"
+
+    def up() -> bool:
+        try:
+            return httpx.get(f"{base}/api/health", timeout=1).status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    try:
+        wait_for(up, timeout_s=60, interval_s=0.2)
+        yield {"base": base, "port": port, "viser_port": httpx.get(f"{base}/api/live/scene").json()["port"]}
+    finally:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.wait(20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    expect.set_options(timeout=30_000)
+    with sync_playwright() as playwright:
+        instance = playwright.chromium.launch(
+            executable_path=str(CHROMIUM),
+            args=[
+                "--no-sandbox",
+                "--use-angle=swiftshader",
+                "--enable-unsafe-swiftshader",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+            ],
+        )
+        yield instance
+        instance.close()
+
+
+@pytest.fixture
+def page(browser, server):
+    context = browser.new_context(accept_downloads=True, viewport={"width": 1400, "height": 900})
+    tab = context.new_page()
+    tab.console_errors = []
+    tab.foreign_requests = []
+    allowed = {f"127.0.0.1:{server['port']}", f"127.0.0.1:{server['viser_port']}"}
+    tab.on("console", lambda message: message.type == "error" and tab.console_errors.append(message.text))
+    tab.on("pageerror", lambda error: tab.console_errors.append(str(error)))
+
+    def check(request) -> None:
+        url = urlparse(request.url)
+        if url.scheme in ("http", "https", "ws", "wss") and url.netloc not in allowed:
+            tab.foreign_requests.append(request.url)
+
+    tab.on("request", check)
+    yield tab
+    context.close()
+    assert tab.foreign_requests == [], "requests left the machine"
+    assert tab.console_errors == [], "console errors"
+
+
+def shot(tab, name: str) -> None:
+    ARTIFACTS.mkdir(exist_ok=True)
+    tab.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
+
+
+def test_schedule_watch_list_and_download(page, server):
+    base = server["base"]
+    page.goto(f"{base}/#schedule")
+    page.get_by_test_id("schedule-form").wait_for()
+    page.get_by_test_id("strategy-select").select_option("sinusoid")
+    page.get_by_test_id("count-input").fill("2")
+    page.fill("#duration_s", "20")
+    page.fill("#amplitude_deg", "45")
+    shot(page, "schedule")
+    page.get_by_test_id("submit-batch").click()
+    page.get_by_text("queued batch").wait_for()
+
+    page.get_by_test_id("nav-live").click()
+    expect(page.get_by_test_id("queue-state")).to_have_text("running", timeout=30_000)
+    page.get_by_text("middle H").wait_for(timeout=30_000)  # a sample arrived over the WebSocket
+    assert page.evaluate("window.burrowlabLive.points()") > 0
+    assert page.locator("[data-testid=live-chart] canvas").count() >= 1
+    frame = page.frame_locator("[data-testid=pose-view] iframe")
+    frame.locator("canvas").first.wait_for(timeout=60_000)
+    page.wait_for_timeout(1500)
+    shot(page, "live")
+
+    wait_for(
+        lambda: (
+            httpx.get(f"{base}/api/queue").json()["state"] == "idle"
+            and httpx.get(f"{base}/api/trials", params={"status": "succeeded"}).json()["total"] >= 2
+        ),
+        timeout_s=90,
+    )
+    page.get_by_test_id("nav-trials").click()
+    page.locator("[data-testid=trials-table] tbody tr").nth(1).wait_for()
+    assert page.locator("[data-testid=trials-table] tbody tr").count() == 2
+    shot(page, "trials")
+    with page.expect_download() as download_info:
+        page.get_by_test_id("csv-download").click()
+    rows = list(csv.DictReader(io.StringIO(Path(download_info.value.path()).read_text())))
+    trials = httpx.get(f"{base}/api/trials").json()["items"]
+    assert len(rows) == sum(t["n_samples"] for t in trials) and "height_mid_cm" in rows[0]
+
+    page.get_by_test_id("nav-results").click()
+    page.locator("[data-testid=results-chart] canvas").first.wait_for()
+    shot(page, "results")
+    for name in ("models", "plans"):
+        page.get_by_test_id(f"nav-{name}").click()
+        page.get_by_role("heading", name=name.capitalize()).wait_for()
+        shot(page, name)
+
+
+def test_a_bad_value_shows_the_servers_error_beside_the_field(page, server):
+    page.goto(f"{server['base']}/#schedule")
+    page.get_by_test_id("schedule-form").wait_for()
+    page.get_by_test_id("strategy-select").select_option("epsilon_greedy")
+    page.fill("#epsilon", "1.5")
+    page.get_by_test_id("count-input").fill("0")
+    page.get_by_test_id("submit-batch").click()
+    page.locator("[data-error-for=count]").get_by_text("greater than or equal to 1").wait_for()
+    page.locator("[data-error-for=epsilon]").get_by_text("less than or equal to 1").wait_for()
+    shot(page, "schedule-errors")
+    assert httpx.get(f"{server['base']}/api/batches").json() == [] or all(
+        b["strategy"] != "epsilon_greedy" for b in httpx.get(f"{server['base']}/api/batches").json()
+    )
+    page.console_errors.clear()  # the browser logs the 422 response itself; that is the point of this test
