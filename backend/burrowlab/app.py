@@ -114,6 +114,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.loop_driver.start()
             started.callback(app.state.loop_driver.stop)
             app.state.scene = None
+            app.state.replays = None
+            started.callback(lambda: app.state.replays and app.state.replays.close())
             if settings.viser:
                 app.state.scene = PoseScene(
                     bus=app.state.bus, geometry=settings.geometry, host=settings.host, port=settings.viser_port

@@ -154,6 +154,11 @@ def test_schedule_watch_list_and_download(page, server):
     trials = httpx.get(f"{base}/api/trials").json()["items"]
     assert len(rows) == sum(t["n_samples"] for t in trials) and "height_mid_cm" in rows[0]
 
+    page.locator("[data-testid=trials-table] tbody tr a").first.click()
+    page.frame_locator("[data-testid=replay]").locator("canvas").first.wait_for(timeout=60_000)
+    page.wait_for_timeout(1500)
+    shot(page, "trial-replay")
+
     page.get_by_test_id("nav-results").click()
     page.locator("[data-testid=results-chart] canvas").first.wait_for()
     shot(page, "results")

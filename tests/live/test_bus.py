@@ -113,3 +113,15 @@ def test_the_3d_view_follows_the_live_samples(make_client, tmp_path):
 
 def test_the_3d_view_can_be_off(client):
     assert client.get("/api/live/scene").status_code == 503
+
+
+def test_a_finished_trial_replays_in_vizers_player(client):
+    batch = client.post("/api/batches", json={"strategy": "sinusoid", "count": 1, "duration_s": 10}).json()
+    (trial,) = wait_until_finished(client, batch["trial_ids"])
+    recording = client.get(f"/api/trials/{trial['id']}/replay.viser")
+    assert recording.status_code == 200 and len(recording.content) > 2000
+    page = client.get(f"/api/trials/{trial['id']}/replay.html", follow_redirects=False)
+    assert page.status_code == 307 and f"playbackPath=/api/trials/{trial['id']}/replay.viser" in page.headers["location"]
+    player = client.get(page.headers["location"])
+    assert player.status_code == 200 and "<html" in player.text[:500].lower()
+    assert client.get("/api/trials/999/replay.html").status_code == 404

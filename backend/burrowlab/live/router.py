@@ -9,11 +9,18 @@ from __future__ import annotations
 import asyncio
 from typing import Annotated
 
+import numpy as np
 from fastapi import APIRouter, Query, Request, WebSocket, WebSocketDisconnect
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
-from burrowlab.errors import Unavailable
+from burrowlab.api_types import IdPath
+from burrowlab.deps import SessionDep
+from burrowlab.errors import Conflict, Unavailable
 from burrowlab.live.bus import LiveBus
+from burrowlab.live.scene import ReplayRecorder, viser_client_html
 from burrowlab.robot.body import MOTOR_NAMES
+from burrowlab.trials import service as trials
+from burrowlab.trials.columns import HEIGHT_COLUMNS, POS_COLUMNS
 
 router = APIRouter(tags=["live"])
 
@@ -42,6 +49,35 @@ def scene_address(request: Request) -> dict:
         raise Unavailable("the 3D view is off (BURROWLAB_VISER=false)")
     host = request.url.hostname or "127.0.0.1"
     return {"url": f"{request.url.scheme}://{host}:{scene.port}/", "port": scene.port, "frames": scene.frames}
+
+
+def _recorder(request: Request) -> ReplayRecorder:
+    state = request.app.state
+    if getattr(state, "replays", None) is None:
+        state.replays = ReplayRecorder(state.settings.geometry)
+    return state.replays
+
+
+@router.get("/api/trials/{trial_id}/replay.viser", response_class=Response, tags=["trials"])
+def trial_recording(trial_id: IdPath, request: Request, session: SessionDep) -> Response:
+    """The trial as a viser recording: the body posed from each measured sample, at the trial's rate."""
+    trial = trials.get_trial(session, trial_id=trial_id)
+    samples = trials.trial_samples(session, trial_id=trial_id)
+    if not samples:
+        raise Conflict(f"trial {trial_id} has no samples to replay")
+    positions = np.array([[getattr(s, c) for c in POS_COLUMNS] for s in samples])
+    heights = np.array([[getattr(s, c) for c in HEIGHT_COLUMNS] for s in samples])
+    blob = _recorder(request).record(positions, heights, 1.0 / trial.rate_hz)
+    return Response(blob, media_type="application/octet-stream")
+
+
+@router.get("/api/trials/{trial_id}/replay.html", response_class=HTMLResponse, tags=["trials"])
+def trial_replay(trial_id: IdPath, request: Request, session: SessionDep) -> Response:
+    """viser's player, with its play bar, on the trial's recording."""
+    trials.get_trial(session, trial_id=trial_id)
+    if "playbackPath" not in request.query_params:
+        return RedirectResponse(f"{request.url.path}?playbackPath=/api/trials/{trial_id}/replay.viser")
+    return HTMLResponse(viser_client_html())
 
 
 @router.websocket("/api/live")

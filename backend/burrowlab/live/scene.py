@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from pathlib import Path
 
 import numpy as np
 
@@ -33,26 +34,13 @@ def _wxyz(rotation: np.ndarray) -> tuple[float, float, float, float]:
     )
 
 
-class PoseScene:
-    def __init__(self, *, bus: LiveBus, geometry: BodyGeometry, host: str, port: int) -> None:
-        self._bus = bus
+class SnakeScene:
+    """The bed, its magnet array, the five segments and the three sensors in one viser server's scene."""
+
+    def __init__(self, server, geometry: BodyGeometry) -> None:  # type: ignore[no-untyped-def]
+        self.server = server
         self.geometry = geometry
-        self._host, self._requested_port = host, port
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self.server = None
-        self.frames = 0
-
-    @property
-    def port(self) -> int:
-        return self.server.get_port() if self.server is not None else 0
-
-    def start(self) -> None:
-        import viser
-
-        self.server = viser.ViserServer(host=self._host, port=self._requested_port, verbose=False)
-        self.server.gui.configure_theme(show_share_button=False, show_logo=False)
-        scene = self.server.scene
+        scene = server.scene
         x, y, z = BED_SIZE_M
         scene.add_box(
             "/bed", color=(150, 120, 80), dimensions=(x, y, z), wireframe=True, position=(x / 2, y / 2, z / 2)
@@ -66,21 +54,12 @@ class PoseScene:
             )
         self._segments = [
             scene.add_box(f"/snake/segment_{s}", color=(40, 140, 90), dimensions=(length, *SEGMENT_SECTION_M))
-            for s, length in enumerate(self.geometry.segment_lengths_m)
+            for s, length in enumerate(geometry.segment_lengths_m)
         ]
         self._sensors = [scene.add_icosphere(f"/sensors/{n}", radius=0.012, color=(220, 60, 60)) for n in SENSOR_NAMES]
         self._labels = [scene.add_label(f"/sensors/{n}/label", f"{n}") for n in SENSOR_NAMES]
+        self.frames = 0
         self.show(np.zeros(2 * N_SEGMENTS), np.full(3, 61.0))
-        self._thread = threading.Thread(target=self._follow, name="viser-bridge", daemon=True)
-        self._thread.start()
-        log.info("3D view (viser) on port %d", self.port)
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(5)
-        if self.server is not None:
-            self.server.stop()
 
     def show(self, positions_deg: np.ndarray, heights_cm: np.ndarray) -> None:
         """Pose the body from measured angles, at the measured middle height; one atomic update."""
@@ -100,6 +79,44 @@ class PoseScene:
                 label.text = f"{name}: {height:.1f} cm"
         self.frames += 1
 
+
+class PoseScene:
+    """The live view: a viser server whose scene follows the newest sample on the bus."""
+
+    def __init__(self, *, bus: LiveBus, geometry: BodyGeometry, host: str, port: int) -> None:
+        self._bus = bus
+        self.geometry = geometry
+        self._host, self._requested_port = host, port
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.server = None
+        self.scene: SnakeScene | None = None
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port() if self.server is not None else 0
+
+    @property
+    def frames(self) -> int:
+        return self.scene.frames if self.scene is not None else 0
+
+    def start(self) -> None:
+        import viser
+
+        self.server = viser.ViserServer(host=self._host, port=self._requested_port, verbose=False)
+        self.server.gui.configure_theme(show_share_button=False, show_logo=False)
+        self.scene = SnakeScene(self.server, self.geometry)
+        self._thread = threading.Thread(target=self._follow, name="viser-bridge", daemon=True)
+        self._thread.start()
+        log.info("3D view (viser) on port %d", self.port)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5)
+        if self.server is not None:
+            self.server.stop()
+
     def _follow(self) -> None:
         cursor = self._bus.last_seq
         while not self._stop.wait(FRAME_S):
@@ -108,9 +125,46 @@ class PoseScene:
                 continue
             cursor = backlog.messages[-1]["seq"]
             samples = [m for m in backlog.messages if m["type"] == "sample"]
-            if samples:  # only the newest pose matters
+            if samples and self.scene is not None:  # only the newest pose matters
                 latest = samples[-1]
                 try:
-                    self.show(np.asarray(latest["pos_deg"]), np.asarray(latest["heights_cm"]))
+                    self.scene.show(np.asarray(latest["pos_deg"]), np.asarray(latest["heights_cm"]))
                 except Exception:
                     log.exception("could not update the 3D view")
+
+
+class ReplayRecorder:
+    """Turns a stored trial into a viser recording (.viser), played back by viser's own client with its play bar.
+
+    One private viser server on loopback, used only to build recordings, one at a time.
+    """
+
+    def __init__(self, geometry: BodyGeometry) -> None:
+        self.geometry = geometry
+        self._lock = threading.Lock()
+        self._server = None
+
+    def record(self, positions_deg: np.ndarray, heights_cm: np.ndarray, period_s: float) -> bytes:
+        import viser
+
+        with self._lock:
+            if self._server is None:
+                self._server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+            self._server.scene.reset()
+            scene = SnakeScene(self._server, self.geometry)
+            serializer = self._server.get_scene_serializer()
+            for angles, heights in zip(positions_deg, heights_cm, strict=True):
+                scene.show(angles, heights)
+                serializer.insert_sleep(period_s)
+            return serializer.serialize()
+
+    def close(self) -> None:
+        if self._server is not None:
+            self._server.stop()
+
+
+def viser_client_html() -> bytes:
+    """viser's single-file web client, which plays a recording named by its ?playbackPath= parameter."""
+    import viser
+
+    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()

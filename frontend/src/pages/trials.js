@@ -62,7 +62,8 @@ async function trialDetail(root, id) {
     el("p", {}, `${trial.strategy}, seed ${trial.seed}, ${trial.status} (${trial.exit_reason || "…"}), ${trial.n_samples} samples, final middle H ${fmt(trial.final_height_cm)} cm `,
       el("a", { href: `/api/trials/${id}/samples.csv`, testid: "csv-download", download: `trial-${id}.csv` }, "CSV"), " · ",
       el("a", { href: "#trials" }, "all trials")),
-    el("div", { class: "panel" }, box),
+    el("div", { class: "row" }, el("div", { class: "panel" }, box),
+      trial.n_samples ? el("iframe", { class: "pose", src: `/api/trials/${id}/replay.html`, title: "replay (viser)", testid: "replay" }) : ""),
   );
   const chart = lineChart(box, { title: "Height", xLabel: "t (s)", yLabel: "H (cm)", series: [{ label: "head" }, { label: "middle" }, { label: "tail" }] });
   chart.setData([samples.map((s) => s.t_s), samples.map((s) => s.height_head_cm), samples.map((s) => s.height_mid_cm), samples.map((s) => s.height_tail_cm)]);
