@@ -121,7 +121,9 @@ def test_a_finished_trial_replays_in_vizers_player(client):
     recording = client.get(f"/api/trials/{trial['id']}/replay.viser")
     assert recording.status_code == 200 and len(recording.content) > 2000
     page = client.get(f"/api/trials/{trial['id']}/replay.html", follow_redirects=False)
-    assert page.status_code == 307 and f"playbackPath=/api/trials/{trial['id']}/replay.viser" in page.headers["location"]
+    assert (
+        page.status_code == 307 and f"playbackPath=/api/trials/{trial['id']}/replay.viser" in page.headers["location"]
+    )
     player = client.get(page.headers["location"])
     assert player.status_code == 200 and "<html" in player.text[:500].lower()
     assert client.get("/api/trials/999/replay.html").status_code == 404
