@@ -181,4 +181,5 @@ def test_a_bad_value_shows_the_servers_error_beside_the_field(page, server):
     assert httpx.get(f"{server['base']}/api/batches").json() == [] or all(
         b["strategy"] != "epsilon_greedy" for b in httpx.get(f"{server['base']}/api/batches").json()
     )
-    page.console_errors.clear()  # the browser logs the 422 response itself; that is the point of this test
+    # The browser logs the rejected request itself ("status of 422"); that rejection is this test's point.
+    page.console_errors[:] = [e for e in page.console_errors if "status of 422" not in e]
