@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import enum
 from pathlib import Path
+from typing import Any
 
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import MetaData, create_engine, event
+from sqlalchemy import Enum, MetaData, create_engine, event
 from sqlalchemy.engine import Engine
-from sqlalchemy.orm import DeclarativeBase, sessionmaker
+from sqlalchemy.orm import DeclarativeBase, mapped_column, sessionmaker
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -24,6 +26,11 @@ ALEMBIC_DIR = REPO_ROOT / "alembic"
 
 class Base(DeclarativeBase):
     metadata = MetaData(naming_convention=NAMING_CONVENTION)
+
+
+def status_column(states: type[enum.Enum], default: enum.Enum, **options: Any) -> Any:
+    """A state stored as its name in a short string column (portable; checked on write)."""
+    return mapped_column(Enum(states, native_enum=False, length=16, validate_strings=True), default=default, **options)
 
 
 def make_engine(url: str, *, busy_timeout_ms: int = 5000) -> Engine:

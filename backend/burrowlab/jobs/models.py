@@ -4,10 +4,10 @@ import enum
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import JSON, Enum, ForeignKey, Index, func
+from sqlalchemy import JSON, ForeignKey, Index, func
 from sqlalchemy.orm import Mapped, mapped_column
 
-from burrowlab.db import Base
+from burrowlab.db import Base, status_column
 
 
 class JobStatus(enum.StrEnum):
@@ -30,9 +30,7 @@ class Job(Base):
     id: Mapped[int] = mapped_column(primary_key=True)
     kind: Mapped[str] = mapped_column()
     params: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
-    status: Mapped[JobStatus] = mapped_column(
-        Enum(JobStatus, native_enum=False, length=16, validate_strings=True), default=JobStatus.queued, index=True
-    )
+    status: Mapped[JobStatus] = status_column(JobStatus, JobStatus.queued, index=True)
     progress: Mapped[float] = mapped_column(default=0.0)
     step: Mapped[str | None] = mapped_column()
     metrics: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # each reported metric's history

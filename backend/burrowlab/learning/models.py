@@ -4,10 +4,10 @@ import enum
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import JSON, Enum, ForeignKey, func
+from sqlalchemy import JSON, ForeignKey, func
 from sqlalchemy.orm import Mapped, mapped_column
 
-from burrowlab.db import Base
+from burrowlab.db import Base, status_column
 
 
 class ModelStatus(enum.StrEnum):
@@ -24,9 +24,7 @@ class HeightModelRecord(Base):
 
     id: Mapped[int] = mapped_column(primary_key=True)
     job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id"), index=True)
-    status: Mapped[ModelStatus] = mapped_column(
-        Enum(ModelStatus, native_enum=False, length=16, validate_strings=True), default=ModelStatus.training
-    )
+    status: Mapped[ModelStatus] = status_column(ModelStatus, ModelStatus.training)
     hyperparameters: Mapped[dict[str, Any]] = mapped_column(JSON)
     trial_filter: Mapped[dict[str, Any]] = mapped_column(JSON)
     epochs: Mapped[int] = mapped_column()

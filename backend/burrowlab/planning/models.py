@@ -3,10 +3,10 @@ from __future__ import annotations
 import enum
 from datetime import datetime
 
-from sqlalchemy import JSON, Enum, ForeignKey, func
+from sqlalchemy import JSON, ForeignKey, func
 from sqlalchemy.orm import Mapped, mapped_column
 
-from burrowlab.db import Base
+from burrowlab.db import Base, status_column
 
 
 class PlanStatus(enum.StrEnum):
@@ -24,9 +24,7 @@ class PlanRecord(Base):
     id: Mapped[int] = mapped_column(primary_key=True)
     job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id"), index=True)
     model_id: Mapped[int | None] = mapped_column(ForeignKey("models.id", ondelete="SET NULL"), index=True)
-    status: Mapped[PlanStatus] = mapped_column(
-        Enum(PlanStatus, native_enum=False, length=16, validate_strings=True), default=PlanStatus.planning
-    )
+    status: Mapped[PlanStatus] = status_column(PlanStatus, PlanStatus.planning)
     method: Mapped[str] = mapped_column()
     target_height_cm: Mapped[float] = mapped_column()
     steps: Mapped[int] = mapped_column()
@@ -69,12 +67,8 @@ class LearningLoop(Base):
     steps: Mapped[int] = mapped_column()
     seed: Mapped[int] = mapped_column()
     epochs: Mapped[int] = mapped_column()
-    status: Mapped[LoopStatus] = mapped_column(
-        Enum(LoopStatus, native_enum=False, length=16, validate_strings=True), default=LoopStatus.running
-    )
-    phase: Mapped[LoopPhase] = mapped_column(
-        Enum(LoopPhase, native_enum=False, length=16, validate_strings=True), default=LoopPhase.plan
-    )
+    status: Mapped[LoopStatus] = status_column(LoopStatus, LoopStatus.running)
+    phase: Mapped[LoopPhase] = status_column(LoopPhase, LoopPhase.plan)
     current_round: Mapped[int] = mapped_column(default=1)
     model_id: Mapped[int | None] = mapped_column(ForeignKey("models.id", ondelete="SET NULL"))
     # One entry per round: model, plan, trials, hit rate, the model's error on them, the retrained model.

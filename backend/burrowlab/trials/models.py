@@ -4,10 +4,10 @@ import enum
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import JSON, Enum, ForeignKey, Index, func
+from sqlalchemy import JSON, ForeignKey, Index, func
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from burrowlab.db import Base
+from burrowlab.db import Base, status_column
 
 
 class TrialStatus(enum.StrEnum):
@@ -49,9 +49,7 @@ class Trial(Base):
     seed: Mapped[int] = mapped_column()
     rate_hz: Mapped[float] = mapped_column()
     duration_s: Mapped[float] = mapped_column()
-    status: Mapped[TrialStatus] = mapped_column(
-        Enum(TrialStatus, native_enum=False, length=16, validate_strings=True), default=TrialStatus.queued
-    )
+    status: Mapped[TrialStatus] = status_column(TrialStatus, TrialStatus.queued)
     exit_reason: Mapped[str | None] = mapped_column()
     calibration_id: Mapped[int | None] = mapped_column(ForeignKey("calibrations.id"))
     robot: Mapped[str | None] = mapped_column()
