@@ -212,3 +212,98 @@ class ServoBusEmulator:
         elif targets:
             replies = [self._status(s, p2.INSTRUCTION_ERROR) for s in targets]
         return [r for r in replies if r is not None]
+
+
+class SensorBoardEmulator:
+    """The OpenRB-150 sensor sketch on a pseudo-terminal: answers the host's commands and, once started, streams
+    ``$S`` lines at the commanded rate with fields for the heights that ``heights_cm()`` gives (H = 8333/||B||)."""
+
+    def __init__(self, heights_cm=lambda: (40.0, 40.0, 40.0), k: float = 8333.0) -> None:  # type: ignore[no-untyped-def]
+        from burrowlab.hardware import sensorlink
+
+        self._link = sensorlink
+        self.heights_cm = heights_cm
+        self.k = k
+        self.rate_hz = 50.0
+        self.streaming = False
+        self.corrupt_next = 0
+        self.paused = False  # stop sending while still "on": a stalled stream
+        self._seq = 0
+        self._started = time.monotonic()
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        self.device = os.ttyname(self._slave)
+        self._running = True
+        self._write(sensorlink.format_line("HELLO", "burrowlab-sensors", 1))
+        threading.Thread(target=self._commands, name="sensor-emulator-rx", daemon=True).start()
+        threading.Thread(target=self._stream, name="sensor-emulator-tx", daemon=True).start()
+
+    def _write(self, data: bytes) -> None:
+        with contextlib.suppress(OSError):
+            os.write(self._master, data)
+
+    def _commands(self) -> None:
+        buffer = b""
+        while self._running:
+            try:
+                buffer += os.read(self._master, 1024)
+            except OSError:
+                return
+            while b"\n" in buffer:
+                line, buffer = buffer.split(b"\n", 1)
+                try:
+                    kind, fields = self._link.parse_line(line)
+                except self._link.LineError:
+                    continue
+                if kind == "RATE" and fields:
+                    self.rate_hz = max(1.0, float(fields[0]))
+                elif kind == "START":
+                    self.streaming = True
+                elif kind == "STOP":
+                    self.streaming = False
+                elif kind == "PING" and fields:
+                    self._write(self._link.format_line("PONG", fields[0]))
+
+    def _stream(self) -> None:
+        while self._running:
+            time.sleep(1.0 / self.rate_hz)
+            if not self.streaming or self.paused:
+                continue
+            self._seq += 1
+            norms = [self.k / h for h in self.heights_cm()]
+            fields = [
+                self._seq,
+                round((time.monotonic() - self._started) * 1000),
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                9.81,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                -norms[0],
+                3,
+                0.0,
+                0.0,
+                -norms[1],
+                0.0,
+                0.0,
+                -norms[2],
+                0,
+            ]
+            line = self._link.format_line("S", *fields)
+            if self.corrupt_next:
+                self.corrupt_next -= 1
+                line = line.replace(b"*", b"0*", 1)
+            self._write(line)
+
+    def close(self) -> None:
+        self._running = False
+        for fd in (self._slave, self._master):
+            with contextlib.suppress(OSError):
+                os.close(fd)
