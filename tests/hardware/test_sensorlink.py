@@ -5,10 +5,10 @@ import time
 import numpy as np
 import pytest
 import serial
-
 from burrowlab.hardware import sensorlink as sl
 from burrowlab.hardware.emulator import SensorBoardEmulator
 from burrowlab.hardware.protocol import RobotFault
+
 from tests.conftest import wait_for
 
 

@@ -118,12 +118,17 @@ class SensorLink:
         }
 
     def latest(self) -> SensorSample:
-        """The newest sample; a stream silent for longer than the stall timeout fails the trial."""
-        with self._lock:
-            sample = self._latest
-        if sample is None or time.monotonic() - sample.received > self.stall_timeout_s:
-            raise RobotFault(f"the sensor stream stalled (no sample for {self.stall_timeout_s:g} s)")
-        return sample
+        """The newest sample, waiting for one up to the stall timeout; a silent stream fails the trial."""
+        deadline = time.monotonic() + self.stall_timeout_s
+        while True:
+            with self._lock:
+                sample = self._latest
+            now = time.monotonic()
+            if sample is not None and now - sample.received <= self.stall_timeout_s:
+                return sample
+            if now >= deadline:
+                raise RobotFault(f"the sensor stream stalled (no sample for {self.stall_timeout_s:g} s)")
+            time.sleep(0.005)
 
     def _read(self) -> None:
         previous_seq: int | None = None
