@@ -20,7 +20,9 @@ from burrowlab.config import Settings
 from burrowlab.db import make_engine, make_sessionmaker, migrate
 from burrowlab.deps import RunnerDep, SessionDep, SettingsDep
 from burrowlab.errors import install_error_handlers, validation_details
+from burrowlab.hardware.dynamixel import DynamixelRobot
 from burrowlab.hardware.protocol import Robot
+from burrowlab.hardware.router import router as robot_router
 from burrowlab.hardware.simulated import SimulatedRobot
 from burrowlab.jobs.engine import JobEngine
 from burrowlab.jobs.router import router as jobs_router
@@ -43,7 +45,11 @@ log = logging.getLogger(__name__)
 def make_robot(settings: Settings) -> Robot:
     if settings.robot == "sim":
         return SimulatedRobot(speed=settings.sim_speed, geometry=settings.geometry)
-    raise ValueError(f"unknown robot {settings.robot!r}")
+    if not settings.dxl_port:
+        raise ValueError("BURROWLAB_ROBOT=dynamixel needs BURROWLAB_DXL_PORT (and BURROWLAB_SENSOR_PORT)")
+    return DynamixelRobot(
+        port=settings.dxl_port, baud=settings.dxl_baud, sensor_port=settings.sensor_port, motor_ids=settings.motor_ids
+    )
 
 
 FRONTEND_MISSING = """<!doctype html><title>BurrowLab</title>
@@ -144,6 +150,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(plans_router)
     app.include_router(loops_router)
     app.include_router(live_router)
+    app.include_router(robot_router)
 
     @app.get("/api/health", tags=["health"])
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:

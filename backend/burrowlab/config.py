@@ -40,7 +40,11 @@ class Settings(BaseSettings):
     database_url: str | None = Field(None, description="SQLAlchemy URL; default: sqlite under data_dir")
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=1, le=65535)
-    robot: Literal["sim"] = Field("sim", description="which robot the runner drives")
+    robot: Literal["sim", "dynamixel"] = Field("sim", description="which robot the runner drives")
+    dxl_port: str | None = Field(None, description="the servo bus (e.g. /dev/ttyACM0), for robot=dynamixel")
+    dxl_baud: int = Field(1_000_000, gt=0)
+    sensor_port: str | None = Field(None, description="the sensor board's serial port, for robot=dynamixel")
+    motor_ids: dict[str, int] | None = Field(None, description='JSON {"yaw_0": 2, ...}; default pitch 2s+1, yaw 2s+2')
     sim_speed: float = Field(1.0, ge=0.0, description="1 = real time, 0 = as fast as possible")
     segment_lengths_m: tuple[float, float, float, float, float] = (0.065, 0.065, 0.065, 0.065, 0.065)
     joint_axis_order: AxisOrder = "pitch_yaw"

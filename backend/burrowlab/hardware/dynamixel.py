@@ -94,6 +94,7 @@ class DynamixelRobot:
         self._link = None
         self._sensor_serial = None
         self._last_health: dict[str, float] = {}
+        self._torque_off = False
 
     # -- connection ------------------------------------------------------------------------------------------
 
@@ -161,6 +162,13 @@ class DynamixelRobot:
         if self.alert is not None:
             a = self.alert
             raise RobotFault(f"motor {a.motor} (id {a.servo_id}) raised {a.description}; reboot the robot first")
+        if self._torque_off:
+            for servo_id in self.ids:
+                self._retry(
+                    f"torque on id {servo_id}",
+                    lambda i=servo_id: self._packets.write1ByteTxRx(self._port, i, reg.TORQUE_ENABLE, 1),
+                )
+            self._torque_off = False
         if self._link is not None:
             self._link.start(rate_hz)
 
@@ -254,6 +262,11 @@ class DynamixelRobot:
     def end_trial(self) -> None:
         if self._link is not None:
             self._link.stop()
+
+    def emergency_stop(self) -> None:
+        if self._port is not None:
+            self._packets.write1ByteTxOnly(self._port, BROADCAST, reg.TORQUE_ENABLE, 0)
+            self._torque_off = True
 
     def close(self) -> None:
         if self._port is not None:

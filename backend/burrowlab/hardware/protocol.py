@@ -51,5 +51,8 @@ class Robot(Protocol):
     def end_trial(self) -> None:
         """Stop moving and hold a safe pose."""
 
+    def emergency_stop(self) -> None:
+        """Stop all motion now: torque off on every motor (a simulator freezes). The next trial re-enables it."""
+
     def close(self) -> None:
         """Release the device."""

@@ -59,5 +59,8 @@ class SimulatedRobot:
     def end_trial(self) -> None:
         self._sim = None
 
+    def emergency_stop(self) -> None:
+        self._sim = None
+
     def close(self) -> None:
         self._sim = None

@@ -188,7 +188,11 @@ def results_bands(session: SessionDep) -> dict:
 def get_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
     state, current = runner.state()
     return QueueRead(
-        state=state, current_trial_id=current, queued=trials.queued_count(session), robot=runner.robot.kind
+        state=state,
+        current_trial_id=current,
+        queued=trials.queued_count(session),
+        robot=runner.robot.kind,
+        estop=runner.estopped,
     )
 
 

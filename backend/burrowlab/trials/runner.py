@@ -30,6 +30,7 @@ from burrowlab.trials.models import TrialStatus
 log = logging.getLogger(__name__)
 
 ABORTED_REASON = "aborted by user"
+ESTOP_REASON = "aborted: emergency stop"
 SHUTDOWN_REASON = "aborted: the server shut down during the trial"
 COMPLETED_REASON = "completed"
 RETRY_S = 0.5
@@ -40,6 +41,11 @@ class QueueState(StrEnum):
     idle = "idle"
     running = "running"
     paused = "paused"
+
+
+class EstopLatched(Conflict):
+    def __init__(self) -> None:
+        super().__init__("the emergency stop is latched: POST /api/robot/estop/clear first")
 
 
 class NothingRunning(Conflict):
@@ -91,6 +97,7 @@ class TrialRunner:
         self._poll_s = poll_s
         self._lock = threading.Lock()
         self._paused = False
+        self.estopped = False
         self._current_trial_id: int | None = None
         self._abort = threading.Event()
         self._wake = threading.Event()
@@ -124,7 +131,7 @@ class TrialRunner:
 
     def state(self) -> tuple[QueueState, int | None]:
         with self._lock:
-            if self._paused:
+            if self._paused or self.estopped:
                 return QueueState.paused, self._current_trial_id
             if self._current_trial_id is not None:
                 return QueueState.running, self._current_trial_id
@@ -132,14 +139,34 @@ class TrialRunner:
 
     def _announce_queue(self) -> None:
         state, current = self.state()
-        self._publish("queue", state=str(state), current_trial_id=current)
+        self._publish("queue", state=str(state), current_trial_id=current, estop=self.estopped)
 
     def pause(self) -> None:
         with self._lock:
             self._paused = True
         self._announce_queue()
 
+    def estop(self) -> int | None:
+        """Latch the e-stop: abort the running trial now, torque off, take no trial until it is cleared."""
+        with self._lock:
+            self.estopped = True
+            current = self._current_trial_id
+            self._abort.set()
+        if current is None:
+            self.robot.emergency_stop()  # idle: nobody else is using the robot
+        # else the runner thread stops the robot as soon as the abort wakes it (one owner of the bus)
+        self._announce_queue()
+        return current
+
+    def clear_estop(self) -> None:
+        with self._lock:
+            self.estopped = False
+        self._wake.set()
+        self._announce_queue()
+
     def resume(self) -> None:
+        if self.estopped:
+            raise EstopLatched()
         with self._lock:
             self._paused = False
         self._wake.set()
@@ -161,7 +188,7 @@ class TrialRunner:
     def _loop(self) -> None:
         while not self._stopping.is_set():
             with self._lock:
-                paused = self._paused
+                paused = self._paused or self.estopped
             try:
                 ran = False if paused else self.run_next()
             except Exception:
@@ -176,7 +203,7 @@ class TrialRunner:
     def run_pending(self, on_trial_done: Callable[[int], None] | None = None) -> int:
         """Run queued trials in the calling thread until none is left (the headless campaign uses this)."""
         done = 0
-        while not self._stopping.is_set():
+        while not self._stopping.is_set() and not self.estopped:
             plan = self._claim()
             if plan is None:
                 return done
@@ -194,6 +221,8 @@ class TrialRunner:
         return True
 
     def _claim(self) -> TrialPlan | None:
+        if self.estopped:
+            return None
         with self._sessions.begin() as session:
             calibration = calibrations.active_calibration(session)
             trial = trials.claim_next_trial(session, robot=self.robot.kind, calibration_id=calibration.id)
@@ -228,6 +257,8 @@ class TrialRunner:
             status, reason = TrialStatus.failed, f"internal error: {type(error).__name__}: {error}"
         finally:
             try:
+                if self.estopped:
+                    self.robot.emergency_stop()
                 self.robot.end_trial()
             except Exception:
                 log.exception("robot did not stop cleanly after trial %d", trial_id)
@@ -294,4 +325,6 @@ class TrialRunner:
         return TrialStatus.succeeded, COMPLETED_REASON
 
     def _aborted(self) -> tuple[TrialStatus, str]:
+        if self.estopped:
+            return TrialStatus.aborted, ESTOP_REASON
         return TrialStatus.aborted, SHUTDOWN_REASON if self._stopping.is_set() else ABORTED_REASON

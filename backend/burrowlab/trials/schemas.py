@@ -145,6 +145,7 @@ class QueueRead(BaseModel):
     current_trial_id: int | None
     queued: int
     robot: str
+    estop: bool = Field(False, description="the emergency stop is latched (the queue takes no trial)")
 
 
 class AbortResult(BaseModel):
