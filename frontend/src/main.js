@@ -38,7 +38,15 @@ function navigation() {
     nav.append(el("a", { href: `#${name}`, "data-page": name, testid: `nav-${name}` }, label));
   }
   const health = el("span", { class: "hint", style: "margin-left:auto;color:#aab" });
-  nav.append(health);
+  const estopState = el("span", { class: "hint", style: "color:#fcc", testid: "estop-state" });
+  const estop = el("button", { testid: "estop", class: "estop", onclick: () => robotCall("estop") }, "E-STOP");
+  const clear = el("button", { testid: "estop-clear", onclick: () => robotCall("estop/clear") }, "clear e-stop");
+  async function robotCall(verb) {
+    const robot = await api(`/api/robot/${verb}`, { method: "POST" });
+    estopState.textContent = robot.estop ? "e-stop latched" : "";
+  }
+  nav.append(health, estopState, estop, clear);
+  api("/api/robot").then((robot) => (estopState.textContent = robot.estop ? "e-stop latched" : ""));
   api("/api/health")
     .then((h) => (health.textContent = `robot: ${h.robot} · v${h.version}`))
     .catch(() => (health.textContent = "API unreachable"));

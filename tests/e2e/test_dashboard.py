@@ -183,3 +183,16 @@ def test_a_bad_value_shows_the_servers_error_beside_the_field(page, server):
     )
     # The browser logs the rejected request itself ("status of 422"); that rejection is this test's point.
     page.console_errors[:] = [e for e in page.console_errors if "status of 422" not in e]
+
+
+def test_the_estop_button_is_on_every_page_and_latches(page, server):
+    base = server["base"]
+    for name in ("live", "schedule", "results"):
+        page.goto(f"{base}/#{name}")
+        expect(page.get_by_test_id("estop")).to_be_visible()
+    page.get_by_test_id("estop").click()
+    expect(page.get_by_test_id("estop-state")).to_have_text("e-stop latched")
+    assert httpx.get(f"{base}/api/robot").json()["estop"] is True
+    page.get_by_test_id("estop-clear").click()
+    expect(page.get_by_test_id("estop-state")).to_have_text("")
+    assert httpx.get(f"{base}/api/robot").json()["estop"] is False
