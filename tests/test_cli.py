@@ -59,3 +59,42 @@ def test_serve_refuses_more_than_one_worker_or_a_reloader():
     assert result.exit_code != 0 and "--workers" in result.output
     result = runner.invoke(app, ["serve", "--reload"])
     assert result.exit_code != 0 and "--reload" in result.output
+
+
+def test_hardware_emulate_prints_its_devices_and_check_reads_them():
+    import signal
+
+    emulate = subprocess.Popen(
+        [sys.executable, "-m", "burrowlab", "hardware", "emulate"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        bus, board = emulate.stdout.readline().strip(), emulate.stdout.readline().strip()
+        assert bus.startswith("/dev/") and board.startswith("/dev/") and bus != board
+        result = runner.invoke(app, ["hardware", "check", "--port", bus, "--sensor-port", board])
+        assert result.exit_code == 0, result.output
+        assert result.output.count("2XL430") == 10
+        for name in ("yaw_0", "pitch_4"):
+            assert name in result.output
+        assert "sensors: head" in result.output and "'bad_checksums': 0" in result.output
+    finally:
+        emulate.send_signal(signal.SIGINT)
+        emulate.wait(10)
+
+
+def test_hardware_check_without_a_port_names_the_flag():
+    result = runner.invoke(app, ["hardware", "check"])
+    assert result.exit_code != 0 and "--port" in result.output
+
+
+def test_hardware_check_reports_a_bus_where_nobody_answers(tmp_path):
+    from burrowlab.hardware.emulator import ServoBusEmulator
+
+    empty = ServoBusEmulator([])
+    try:
+        result = runner.invoke(app, ["hardware", "check", "--port", empty.device])
+        assert result.exit_code == 1 and "FAILED" in result.output and "yaw_0" in result.output
+    finally:
+        empty.close()

@@ -6,6 +6,7 @@ import logging
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 from pydantic import ValidationError
 
@@ -107,6 +108,105 @@ def campaign(
             f"{band.mean_cm[-1]:.1f} ± {band.sd_cm[-1]:.1f} cm"
         )
     typer.echo(f"wrote {csv_path}, {out / 'results.png'} and {database}")
+
+
+hardware = typer.Typer(help="The real robot: check it, or emulate it.", no_args_is_help=True)
+app.add_typer(hardware, name="hardware")
+
+
+@hardware.command("emulate")
+def hardware_emulate(seed: Annotated[int, typer.Option(min=0, help="the simulated bed")] = 0) -> None:
+    """Start a servo-bus emulator and a sensor-board emulator coupled to the simulator, print their device paths
+    (the servo bus first, then the sensor board) and run until interrupted."""
+    import time
+
+    from burrowlab.hardware.dynamixel import default_motor_ids
+    from burrowlab.hardware.emulator import EmulatedRig
+    from burrowlab.robot.body import MOTOR_NAMES
+
+    settings = _settings()
+    ids = settings.motor_ids or default_motor_ids()
+    rig = EmulatedRig(sorted(ids.values()), motor_order=[ids[name] for name in MOTOR_NAMES], seed=seed)
+    typer.echo(rig.bus.device)
+    typer.echo(rig.board.device)
+    typer.echo(
+        f"# BURROWLAB_ROBOT=dynamixel BURROWLAB_DXL_PORT={rig.bus.device} BURROWLAB_SENSOR_PORT={rig.board.device}",
+        err=True,
+    )
+    try:
+        while True:
+            time.sleep(1)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rig.close()
+
+
+@hardware.command("check")
+def hardware_check(
+    port: Annotated[str | None, typer.Option(help="servo bus (BURROWLAB_DXL_PORT)")] = None,
+    sensor_port: Annotated[str | None, typer.Option(help="sensor board (BURROWLAB_SENSOR_PORT)")] = None,
+    baud: Annotated[int | None, typer.Option(help="BURROWLAB_DXL_BAUD")] = None,
+) -> None:
+    """Ping and read every motor and sensor, and print a table: for a lab member checking the robot."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from burrowlab.hardware import emulator as reg
+    from burrowlab.hardware.dynamixel import DynamixelRobot, describe_error, ticks_to_joint
+    from burrowlab.hardware.protocol import RobotFault
+    from burrowlab.robot.body import MOTOR_NAMES
+
+    settings = _settings(dxl_port=port, sensor_port=sensor_port, dxl_baud=baud)
+    if not settings.dxl_port:
+        raise typer.BadParameter("no servo bus given", param_hint="--port")
+    robot = DynamixelRobot(
+        port=settings.dxl_port, baud=settings.dxl_baud, sensor_port=settings.sensor_port, motor_ids=settings.motor_ids
+    )
+    console = Console()
+    try:
+        robot.connect()
+    except RobotFault as fault:
+        console.print(f"[red]FAILED[/red]: {fault}")
+        raise typer.Exit(1) from None
+    table = Table(title=f"servos on {settings.dxl_port}")
+    for column in ("motor", "id", "model", "position (deg)", "voltage (V)", "temperature (°C)", "errors"):
+        table.add_column(column)
+    packets, bus = robot._packets, robot._port
+    for name, servo_id in zip(MOTOR_NAMES, robot.ids, strict=True):
+        model, _, _ = packets.ping(bus, servo_id)
+        position, _, _ = packets.read4ByteTxRx(bus, servo_id, reg.PRESENT_POSITION)
+        voltage, _, _ = packets.read2ByteTxRx(bus, servo_id, reg.PRESENT_VOLTAGE)
+        temperature, _, _ = packets.read1ByteTxRx(bus, servo_id, reg.PRESENT_TEMPERATURE)
+        bits, _, _ = packets.read1ByteTxRx(bus, servo_id, reg.HARDWARE_ERROR)
+        table.add_row(
+            name,
+            str(servo_id),
+            "2XL430" if model == reg.MODEL_2XL430 else str(model),
+            f"{float(ticks_to_joint(position)):.1f}",
+            f"{voltage / 10:.1f}",
+            str(temperature),
+            describe_error(bits) if bits else "none",
+        )
+    console.print(table)
+    if robot._link is not None:
+        robot._link.start(10)
+        try:
+            sample = robot._link.latest()
+            heights = 8333.0 / np.linalg.norm(sample.fields_ut, axis=1)
+            console.print(
+                "sensors: head {:.1f} cm, middle {:.1f} cm, tail {:.1f} cm (H = 8333/|B|); link {}".format(
+                    *heights, robot._link.stats()
+                )
+            )
+        except RobotFault as fault:
+            console.print(f"[red]sensors FAILED[/red]: {fault}")
+            raise typer.Exit(1) from None
+        finally:
+            robot._link.stop()
+    else:
+        console.print("sensors: no sensor board given (--sensor-port)")
+    robot.close()
 
 
 def main() -> None:

@@ -307,3 +307,35 @@ class SensorBoardEmulator:
         for fd in (self._slave, self._master):
             with contextlib.suppress(OSError):
                 os.close(fd)
+
+
+class EmulatedRig:
+    """Both emulators coupled to the simulator: the bed sees the emulated servos' positions, the sensor board
+    reports the simulated sensors' heights. ``burrowlab hardware emulate`` runs one."""
+
+    def __init__(self, ids: list[int], *, motor_order: list[int], seed: int = 0) -> None:
+        from burrowlab.robot.seeding import trial_streams
+        from burrowlab.sim import Bed, BurrowSim, SimParams
+
+        streams = trial_streams(seed)
+        self.sim = BurrowSim(bed=Bed.draw(SimParams(), streams.bed), noise=streams.noise)
+        self._order = motor_order  # servo ids in MOTOR_NAMES order
+        self._heights = (61.0, 61.0, 61.0)
+        self.bus = ServoBusEmulator(ids)
+        self.board = SensorBoardEmulator(lambda: self._heights)
+        self._running = True
+        self._started = time.monotonic()
+        threading.Thread(target=self._couple, name="rig", daemon=True).start()
+
+    def _couple(self) -> None:
+        while self._running:
+            time.sleep(0.02)
+            ticks = [self.bus.servos[i].get(PRESENT_POSITION, 4, signed=True) for i in self._order]
+            self.sim.set_goal([t * 360 / 4096 - 180 for t in ticks])
+            self.sim.advance_to(time.monotonic() - self._started)
+            self._heights = tuple(float(h) for h in self.sim.read().sensor_heights_cm)
+
+    def close(self) -> None:
+        self._running = False
+        self.board.close()
+        self.bus.close()
