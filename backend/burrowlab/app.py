@@ -111,6 +111,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 flush_interval_s=settings.flush_interval_s,
                 poll_s=settings.queue_poll_s,
                 publish=app.state.bus.publish,
+                max_temperature_c=settings.max_temperature_c,
+                max_load_pct=settings.max_load_pct,
             )
             app.state.runner.start()
             started.callback(app.state.runner.stop)

@@ -48,6 +48,8 @@ class Settings(BaseSettings):
     sim_speed: float = Field(1.0, ge=0.0, description="1 = real time, 0 = as fast as possible")
     segment_lengths_m: tuple[float, float, float, float, float] = (0.065, 0.065, 0.065, 0.065, 0.065)
     joint_axis_order: AxisOrder = "pitch_yaw"
+    max_temperature_c: float = Field(70.0, gt=0, description="a servo this hot pauses the queue")
+    max_load_pct: float = Field(90.0, gt=0, description="a servo this loaded pauses the queue")
     flush_interval_s: float = Field(1.0, gt=0.0, description="longest wall time between sample commits")
     queue_poll_s: float = Field(0.1, gt=0.0, description="how often an idle runner looks for queued trials")
     sqlite_busy_timeout_ms: int = Field(5000, ge=0)

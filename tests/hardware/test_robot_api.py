@@ -73,3 +73,22 @@ def test_an_overload_fails_the_trial_and_blocks_the_next_until_reboot(emulated):
         "/api/batches", json={"strategy": "sinusoid", "count": 1, "duration_s": 1, "rate_hz": 10}
     ).json()
     assert wait_until_finished(client, again["trial_ids"], timeout_s=20)[0]["status"] == "succeeded"
+
+
+def test_servo_health_is_stored_and_a_hot_servo_pauses_the_queue(emulated):
+    client, bus = emulated
+    bus.servos[5].put(emu.PRESENT_TEMPERATURE, 1, 80)  # pitch_2, over the 70 °C default limit
+    batch = client.post(
+        "/api/batches", json={"strategy": "sinusoid", "count": 2, "duration_s": 1, "rate_hz": 10}
+    ).json()
+    first, second = batch["trial_ids"]
+    (trial,) = wait_until_finished(client, [first], timeout_s=20)
+    assert trial["status"] == "succeeded"  # the trial in progress finishes; the queue stops after it
+    queue = wait_for(lambda: (q := client.get("/api/queue").json())["current_trial_id"] is None and q)
+    assert queue["state"] == "paused" and "80" in queue["pause_reason"]
+    assert client.get(f"/api/trials/{second}").json()["status"] == "queued"
+    samples = client.get(f"/api/trials/{first}/samples").json()["samples"]
+    assert samples[-1]["max_temperature_c"] == 80 and samples[-1]["min_voltage_v"] == 12.0
+    csv_text = client.get(f"/api/trials/{first}/samples.csv").text
+    assert csv_text.splitlines()[0].endswith("max_load_pct,min_voltage_v,max_temperature_c")
+    client.post("/api/queue/pause")

@@ -251,7 +251,10 @@ def test_trial_csv_matches_the_stored_samples(client):
     for row, sample in zip(rows, samples, strict=True):
         assert row["trial_id"] == str(trial["id"]) and row["strategy"] == "epsilon_greedy" and row["seed"] == "9"
         for name, value in sample.items():
-            assert float(row[name]) == pytest.approx(value, rel=1e-12)
+            if value is None:  # servo health: blank on the simulator
+                assert row[name] == ""
+            else:
+                assert float(row[name]) == pytest.approx(value, rel=1e-12)
         norm = math.sqrt(sum(float(row[f"b_mid_{a}"]) ** 2 for a in "xyz"))
         assert float(row["height_mid_cm"]) == pytest.approx(8333.0 / norm)
         assert abs(float(row["pos_yaw_0"])) <= 120

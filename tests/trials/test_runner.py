@@ -126,7 +126,8 @@ def test_pause_takes_effect_after_the_current_trial_and_resume_carries_on(make_c
     wait_until_finished(client, [first])
     wait_for(lambda: client.get("/api/queue").json()["current_trial_id"] is None)
     queue_now = client.get("/api/queue").json()
-    assert queue_now == {"state": "paused", "current_trial_id": None, "queued": 2, "robot": "sim", "estop": False}
+    assert queue_now["state"] == "paused" and queue_now["current_trial_id"] is None and queue_now["queued"] == 2
+    assert queue_now["estop"] is False and queue_now["pause_reason"] is None
     assert client.get(f"/api/trials/{second}").json()["status"] == "queued"
     assert client.post("/api/queue/resume").json()["state"] in {"idle", "running"}
     trials_done = wait_until_finished(client, [second, third])

@@ -105,3 +105,7 @@ class Sample(Base):
     height_head_cm: Mapped[float] = mapped_column()
     height_mid_cm: Mapped[float] = mapped_column()
     height_tail_cm: Mapped[float] = mapped_column()
+    # Servo health, where the robot reports it (blank on the simulator): the worst of the ten axes.
+    max_load_pct: Mapped[float | None] = mapped_column()
+    min_voltage_v: Mapped[float | None] = mapped_column()
+    max_temperature_c: Mapped[float | None] = mapped_column()

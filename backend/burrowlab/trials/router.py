@@ -193,6 +193,7 @@ def get_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
         queued=trials.queued_count(session),
         robot=runner.robot.kind,
         estop=runner.estopped,
+        pause_reason=runner.pause_reason,
     )
 
 

@@ -24,7 +24,7 @@ from burrowlab.hardware.protocol import Reading, Robot, RobotFault
 from burrowlab.robot.gaits import generate_commands, n_samples_for
 from burrowlab.robot.sensing import height_from_field
 from burrowlab.trials import service as trials
-from burrowlab.trials.columns import CMD_COLUMNS, FIELD_COLUMNS, HEIGHT_COLUMNS, POS_COLUMNS
+from burrowlab.trials.columns import CMD_COLUMNS, FIELD_COLUMNS, HEALTH_COLUMNS, HEIGHT_COLUMNS, POS_COLUMNS
 from burrowlab.trials.models import TrialStatus
 
 log = logging.getLogger(__name__)
@@ -76,6 +76,7 @@ def sample_row(*, trial_id: int, seq: int, t_s: float, command: np.ndarray, read
     row.update(zip(POS_COLUMNS, reading.positions_deg.tolist(), strict=True))
     row.update(zip(FIELD_COLUMNS, reading.fields_ut.reshape(-1).tolist(), strict=True))
     row.update(zip(HEIGHT_COLUMNS, heights.tolist(), strict=True))
+    row.update({name: reading.extras.get(name) for name in HEALTH_COLUMNS})
     return row
 
 
@@ -88,7 +89,12 @@ class TrialRunner:
         flush_interval_s: float = 1.0,
         poll_s: float = 0.1,
         publish: Callable[..., object] | None = None,
+        max_temperature_c: float = 70.0,
+        max_load_pct: float = 90.0,
     ) -> None:
+        # Like bluesky's suspenders: servo health over a limit pauses the queue after the current trial.
+        self.max_temperature_c, self.max_load_pct = max_temperature_c, max_load_pct
+        self.pause_reason: str | None = None
         self._sessions = sessions
         # Live consumers (the dashboard's bus) hear of every sample and state change; they must never block.
         self._publish = publish or (lambda kind, **payload: None)
@@ -169,6 +175,7 @@ class TrialRunner:
             raise EstopLatched()
         with self._lock:
             self._paused = False
+            self.pause_reason = None
         self._wake.set()
         self._announce_queue()
 
@@ -307,6 +314,7 @@ class TrialRunner:
                 k=plan.calibration_k,
             )
             buffer.append(row)
+            self._check_health(row)
             self._publish(
                 "sample",
                 trial_id=plan.trial_id,
@@ -323,6 +331,18 @@ class TrialRunner:
                 buffer.clear()
                 last_flush = time.monotonic()
         return TrialStatus.succeeded, COMPLETED_REASON
+
+    def _check_health(self, row: SampleRow) -> None:
+        temperature, load = row.get("max_temperature_c"), row.get("max_load_pct")
+        reason = None
+        if temperature is not None and temperature > self.max_temperature_c:
+            reason = f"a servo reached {temperature:g} °C (limit {self.max_temperature_c:g})"
+        elif load is not None and load > self.max_load_pct:
+            reason = f"a servo reached {load:g} % load (limit {self.max_load_pct:g})"
+        if reason and not self._paused:
+            log.warning("pausing the queue: %s", reason)
+            self.pause_reason = reason
+            self.pause()
 
     def _aborted(self) -> tuple[TrialStatus, str]:
         if self.estopped:

@@ -137,7 +137,7 @@ class TrialPage(BaseModel):
 class SamplesRead(BaseModel):
     trial_id: int
     columns: list[str]
-    samples: list[dict[str, float | int]]
+    samples: list[dict[str, float | int | None]]
 
 
 class QueueRead(BaseModel):
@@ -146,6 +146,7 @@ class QueueRead(BaseModel):
     queued: int
     robot: str
     estop: bool = Field(False, description="the emergency stop is latched (the queue takes no trial)")
+    pause_reason: str | None = Field(None, description="why the queue paused itself (servo health), if it did")
 
 
 class AbortResult(BaseModel):
