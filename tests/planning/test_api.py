@@ -137,3 +137,15 @@ def test_a_plan_still_planning_cannot_be_executed_and_unknown_plans_are_404(clie
     assert client.post("/api/plans/999/execute").status_code == 404
     assert client.get("/api/plans/999.csv").status_code == 404
     client.post(f"/api/jobs/{client.get(f'/api/plans/{plan_id}').json()['job_id']}/cancel")
+
+
+def test_a_plan_too_fast_for_the_servos_is_rejected_naming_step_and_motor(client, champion):
+    plan_id = client.post("/api/plans", json={"steps": 5, "rate_hz": 100, "perturb_scale": 200}).json()["plan_id"]
+    plan = wait_for_plan(client, plan_id)
+    positions = np.array(plan["positions_deg"])
+    assert np.abs(np.diff(np.vstack([np.zeros(10), positions]), axis=0)).max() > 3.66  # 61 rpm at 100 Hz
+    response = client.post(f"/api/plans/{plan_id}/execute")
+    assert response.status_code == 422
+    message = response.json()["detail"][0]["msg"]
+    assert "step" in message and "motor" in message
+    assert client.get("/api/trials", params={"strategy": "plan"}).json()["total"] == 0

@@ -21,6 +21,7 @@ from burrowlab.planning.schemas import Execution, PlanCreate
 from burrowlab.planning.spec import PlanRequest
 from burrowlab.planning.tasks import PlanPayload, plan_task
 from burrowlab.robot.gaits import PlanParams
+from burrowlab.robot.safety import UnsafeSequence, check_sequence
 from burrowlab.timeutil import utcnow
 from burrowlab.trials import service as trials
 from burrowlab.trials.models import Batch, Sample, Trial
@@ -97,6 +98,10 @@ def execute(session: Session, *, plan_id: int, count: int, seed: int) -> Batch:
     record = get_plan(session, plan_id=plan_id)
     if record.status != PlanStatus.ready or record.positions_deg is None:
         raise Conflict(f"plan {plan_id} is {record.status}; only a ready plan can be executed")
+    try:
+        check_sequence(np.asarray(record.positions_deg), record.rate_hz)
+    except UnsafeSequence as unsafe:
+        raise Invalid(f"plan {plan_id} cannot be executed safely: {unsafe}", loc=("path", "plan_id")) from None
     params = PlanParams(plan_id=record.id, positions_deg=record.positions_deg)
     return trials.create_playback_batch(session, params=params, count=count, seed=seed, rate_hz=record.rate_hz)
 

@@ -22,6 +22,7 @@ from burrowlab.calibrations import service as calibrations
 from burrowlab.errors import Conflict
 from burrowlab.hardware.protocol import Reading, Robot, RobotFault
 from burrowlab.robot.gaits import generate_commands, n_samples_for
+from burrowlab.robot.safety import UnsafeSequence, check_sequence
 from burrowlab.robot.sensing import height_from_field
 from burrowlab.trials import service as trials
 from burrowlab.trials.columns import CMD_COLUMNS, FIELD_COLUMNS, HEALTH_COLUMNS, HEIGHT_COLUMNS, POS_COLUMNS
@@ -290,6 +291,11 @@ class TrialRunner:
     def _drive(self, plan: TrialPlan, buffer: list[SampleRow]) -> tuple[TrialStatus, str]:
         n = n_samples_for(plan.duration_s, plan.rate_hz)
         commands = generate_commands(plan.strategy, plan.params, seed=plan.seed, n_samples=n, rate_hz=plan.rate_hz)
+        if plan.strategy == "plan":  # planned sequences are checked whole before anything moves
+            try:
+                check_sequence(commands, plan.rate_hz)
+            except UnsafeSequence as unsafe:
+                return TrialStatus.failed, f"rejected before it ran: {unsafe}"
         period = 1.0 / plan.rate_hz
         scale = self.robot.time_scale
         self.robot.start_trial(seed=plan.seed, rate_hz=plan.rate_hz)
