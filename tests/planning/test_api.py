@@ -139,13 +139,22 @@ def test_a_plan_still_planning_cannot_be_executed_and_unknown_plans_are_404(clie
     client.post(f"/api/jobs/{client.get(f'/api/plans/{plan_id}').json()['job_id']}/cancel")
 
 
-def test_a_plan_too_fast_for_the_servos_is_rejected_naming_step_and_motor(client, champion):
-    plan_id = client.post("/api/plans", json={"steps": 5, "rate_hz": 100, "perturb_scale": 200}).json()["plan_id"]
-    plan = wait_for_plan(client, plan_id)
-    positions = np.array(plan["positions_deg"])
-    assert np.abs(np.diff(np.vstack([np.zeros(10), positions]), axis=0)).max() > 3.66  # 61 rpm at 100 Hz
+def test_served_plans_only_take_steps_the_servos_can_make(client, champion):
+    plan_id = client.post("/api/plans", json={"steps": 6, "rate_hz": 100, "perturb_scale": 200}).json()["plan_id"]
+    positions = np.array(wait_for_plan(client, plan_id)["positions_deg"])
+    reach = 61 / 60 * 360 / 100  # degrees per period at 100 Hz
+    assert np.abs(np.diff(np.vstack([np.zeros(10), positions]), axis=0)).max() <= reach + 1e-9
+    assert client.post(f"/api/plans/{plan_id}/execute").status_code == 201
+
+
+def test_an_unsafe_stored_plan_is_rejected_naming_step_and_motor(client, champion):
+    from burrowlab.planning.models import PlanRecord
+
+    plan_id = client.post("/api/plans", json={"steps": 3}).json()["plan_id"]
+    wait_for_plan(client, plan_id)
+    with client.app.state.sessions.begin() as session:  # as a plan made without the speed bound would be
+        session.get(PlanRecord, plan_id).positions_deg = [[0.0] * 10, [150.0] + [0.0] * 9, [0.0] * 10]
     response = client.post(f"/api/plans/{plan_id}/execute")
     assert response.status_code == 422
-    message = response.json()["detail"][0]["msg"]
-    assert "step" in message and "motor" in message
+    assert "step 1, motor yaw_0" in response.json()["detail"][0]["msg"]
     assert client.get("/api/trials", params={"strategy": "plan"}).json()["total"] == 0

@@ -136,3 +136,10 @@ def test_the_naive_planner_is_a_working_baseline_on_a_float64_model(small_model)
     result = naive_plan(copy.deepcopy(model).double(), normaliser, PlanRequest(target_height_cm=18.0, steps=5, seed=9))
     assert result.positions_deg.shape == (5, 10)
     assert result.final_objective.mean() <= result.start_objective.mean()
+
+
+def test_a_step_bound_keeps_every_move_within_reach(small_model):
+    model, normaliser = small_model
+    request = PlanRequest(target_height_cm=5.0, steps=25, perturb_scale=300.0, seed=11, max_step_deg=7.5)
+    positions = plan(model, normaliser, request).positions_deg
+    assert np.abs(np.diff(np.vstack([np.zeros(10), positions]), axis=0)).max() <= 7.5 + 1e-9

@@ -21,7 +21,7 @@ from burrowlab.planning.schemas import Execution, PlanCreate
 from burrowlab.planning.spec import PlanRequest
 from burrowlab.planning.tasks import PlanPayload, plan_task
 from burrowlab.robot.gaits import PlanParams
-from burrowlab.robot.safety import UnsafeSequence, check_sequence
+from burrowlab.robot.safety import SERVO_SPEED_DEG_S, UnsafeSequence, check_sequence
 from burrowlab.timeutil import utcnow
 from burrowlab.trials import service as trials
 from burrowlab.trials.models import Batch, Sample, Trial
@@ -146,7 +146,14 @@ def make_plan_kind(*, torch_threads: int) -> JobKind:
         if hashlib.sha256(weights).hexdigest() != model.weights_sha256:
             raise RuntimeError(f"the weights file of model {model.id} does not match its checksum")
         requests = [
-            PlanRequest(r.target_height_cm, r.steps, r.perturb_scale, r.seed, asked["max_evaluations_per_step"])
+            PlanRequest(
+                r.target_height_cm,
+                r.steps,
+                r.perturb_scale,
+                r.seed,
+                asked["max_evaluations_per_step"],
+                max_step_deg=SERVO_SPEED_DEG_S / r.rate_hz,  # every step one the servos can make in time
+            )
             for r, asked in zip(records, job.params["requests"], strict=True)
         ]
         return PlanPayload(weights=weights, requests=requests, torch_threads=torch_threads)

@@ -213,10 +213,13 @@ def plan_batch(
     def per_plan_objective(servo: np.ndarray) -> np.ndarray:
         return state.value_and_gradient(servo, targets)[0]
 
-    bounds = [(0.0, 360.0)] * (batch * N_MOTORS)
+    reach = np.array([np.inf if r.max_step_deg is None else r.max_step_deg for r in requests])[:, None]
     for k in range(steps):
+        low = np.maximum(0.0, previous - reach)
+        high = np.minimum(360.0, previous + reach)
+        bounds = list(zip(low.reshape(-1), high.reshape(-1), strict=True))
         perturb = np.stack([rng.uniform(-0.5, 0.5, N_MOTORS) for rng in rngs])
-        start = np.clip(previous + perturb * scales, 0.0, 360.0)
+        start = np.clip(previous + perturb * scales, low, high)
         start_f[:, k] = per_plan_objective(start)
         result = minimize(
             objective,
@@ -226,7 +229,7 @@ def plan_batch(
             bounds=bounds,
             options={"maxfun": budget},
         )
-        chosen = np.clip(result.x.reshape(batch, N_MOTORS), SERVO_LOW, SERVO_HIGH)
+        chosen = np.clip(np.clip(result.x.reshape(batch, N_MOTORS), low, high), SERVO_LOW, SERVO_HIGH)
         final_f[:, k] = per_plan_objective(chosen)
         heights[:, k] = state.append(chosen)
         positions[:, k] = chosen
