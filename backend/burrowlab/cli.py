@@ -6,7 +6,6 @@ import logging
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from pydantic import ValidationError
 
@@ -152,10 +151,9 @@ def hardware_check(
     from rich.console import Console
     from rich.table import Table
 
-    from burrowlab.hardware import emulator as reg
-    from burrowlab.hardware.dynamixel import DynamixelRobot, describe_error, ticks_to_joint
+    from burrowlab.hardware.dynamixel import DynamixelRobot
+    from burrowlab.hardware.emulator import MODEL_2XL430
     from burrowlab.hardware.protocol import RobotFault
-    from burrowlab.robot.body import MOTOR_NAMES
 
     settings = _settings(dxl_port=port, sensor_port=sensor_port, dxl_baud=baud)
     if not settings.dxl_port:
@@ -172,38 +170,28 @@ def hardware_check(
     table = Table(title=f"servos on {settings.dxl_port}")
     for column in ("motor", "id", "model", "position (deg)", "voltage (V)", "temperature (°C)", "errors"):
         table.add_column(column)
-    packets, bus = robot._packets, robot._port
-    for name, servo_id in zip(MOTOR_NAMES, robot.ids, strict=True):
-        model, _, _ = packets.ping(bus, servo_id)
-        position, _, _ = packets.read4ByteTxRx(bus, servo_id, reg.PRESENT_POSITION)
-        voltage, _, _ = packets.read2ByteTxRx(bus, servo_id, reg.PRESENT_VOLTAGE)
-        temperature, _, _ = packets.read1ByteTxRx(bus, servo_id, reg.PRESENT_TEMPERATURE)
-        bits, _, _ = packets.read1ByteTxRx(bus, servo_id, reg.HARDWARE_ERROR)
+    for row in robot.inspect_motors():
+        model = "2XL430" if row["model"] == MODEL_2XL430 else str(row["model"])
         table.add_row(
-            name,
-            str(servo_id),
-            "2XL430" if model == reg.MODEL_2XL430 else str(model),
-            f"{float(ticks_to_joint(position)):.1f}",
-            f"{voltage / 10:.1f}",
-            str(temperature),
-            describe_error(bits) if bits else "none",
+            row["motor"],
+            str(row["id"]),
+            model,
+            f"{row['position_deg']:.1f}",
+            f"{row['voltage_v']:.1f}",
+            str(row["temperature_c"]),
+            row["errors"] or "none",
         )
     console.print(table)
-    if robot._link is not None:
-        robot._link.start(10)
+    if settings.sensor_port:
         try:
-            sample = robot._link.latest()
-            heights = 8333.0 / np.linalg.norm(sample.fields_ut, axis=1)
-            console.print(
-                "sensors: head {:.1f} cm, middle {:.1f} cm, tail {:.1f} cm (H = 8333/|B|); link {}".format(
-                    *heights, robot._link.stats()
-                )
-            )
+            head, middle, tail = robot.sensor_heights()
         except RobotFault as fault:
             console.print(f"[red]sensors FAILED[/red]: {fault}")
             raise typer.Exit(1) from None
-        finally:
-            robot._link.stop()
+        console.print(
+            f"sensors: head {head:.1f} cm, middle {middle:.1f} cm, tail {tail:.1f} cm (H = 8333/|B|); "
+            f"link {robot.sensor_stats()}"
+        )
     else:
         console.print("sensors: no sensor board given (--sensor-port)")
     robot.close()

@@ -243,6 +243,41 @@ class DynamixelRobot:
                 silent.append(f"{name} (id {servo_id})")
         return "motor " + ", ".join(silent) if silent else "the servo bus (every motor answers alone)"
 
+    def inspect_motors(self) -> list[dict]:
+        """One row per axis, each read alone: for a lab member checking the robot (``burrowlab hardware check``)."""
+        rows = []
+        for name, servo_id in zip(MOTOR_NAMES, self.ids, strict=True):
+            model, _, _ = self._packets.ping(self._port, servo_id)
+            position, _, _ = self._packets.read4ByteTxRx(self._port, servo_id, reg.PRESENT_POSITION)
+            voltage, _, _ = self._packets.read2ByteTxRx(self._port, servo_id, reg.PRESENT_VOLTAGE)
+            temperature, _, _ = self._packets.read1ByteTxRx(self._port, servo_id, reg.PRESENT_TEMPERATURE)
+            bits, _, _ = self._packets.read1ByteTxRx(self._port, servo_id, reg.HARDWARE_ERROR)
+            rows.append(
+                {
+                    "motor": name,
+                    "id": servo_id,
+                    "model": model,
+                    "position_deg": float(ticks_to_joint(position)),
+                    "voltage_v": voltage / 10,
+                    "temperature_c": temperature,
+                    "errors": describe_error(bits) if bits else "",
+                }
+            )
+        return rows
+
+    def sensor_stats(self) -> dict[str, int] | None:
+        return self._link.stats() if self._link is not None else None
+
+    def sensor_heights(self, rate_hz: float = 10.0, k: float = 8333.0) -> np.ndarray:
+        """Stream briefly and return the head, middle and tail heights (cm) of the newest sample."""
+        if self._link is None:
+            raise RobotFault("no sensor board configured (BURROWLAB_SENSOR_PORT)")
+        self._link.start(rate_hz)
+        try:
+            return k / np.linalg.norm(self._link.latest().fields_ut, axis=1)
+        finally:
+            self._link.stop()
+
     def _latch(self, alert: Alert) -> None:
         self.alert = alert
         self._packets.write1ByteTxOnly(self._port, BROADCAST, reg.TORQUE_ENABLE, 0)

@@ -20,8 +20,8 @@ def _describe(runner: RunnerDep) -> dict:
         if alert is None
         else {"motor": alert.motor, "id": alert.servo_id, "bits": alert.bits, "description": alert.description}
     )
-    link = getattr(robot, "_link", None)
-    body["sensor_link"] = link.stats() if link is not None else None
+    stats = getattr(robot, "sensor_stats", None)
+    body["sensor_link"] = stats() if stats is not None else None
     return body
 
 
