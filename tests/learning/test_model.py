@@ -10,8 +10,7 @@ from burrowlab.learning.dataset import Normaliser, TrialData, split_by_trial, to
 from burrowlab.learning.model import HeightModel
 from burrowlab.learning.training import load_weights, train_height_model
 from burrowlab.robot.gaits import generate_commands, n_samples_for
-from burrowlab.robot.seeding import trial_streams
-from burrowlab.sim import Bed, BurrowSim, SimParams
+from burrowlab.sim import simulate
 
 
 def simulated_trials(n: int, seconds: float = 30, rate: float = 2.53) -> TrialData:
@@ -20,15 +19,8 @@ def simulated_trials(n: int, seconds: float = 30, rate: float = 2.53) -> TrialDa
     for seed in range(n):
         strategy = ("random", "sinusoid", "epsilon_greedy")[seed % 3]
         commands = generate_commands(strategy, {}, seed=seed, n_samples=steps, rate_hz=rate)
-        streams = trial_streams(seed)
-        sim = BurrowSim(bed=Bed.draw(SimParams(), streams.bed), noise=streams.noise)
-        curve = []
-        for k, command in enumerate(commands):
-            sim.set_goal(command)
-            sim.advance_to((k + 1) / rate)
-            curve.append(sim.read().sensor_heights_cm[1])
         inputs.append(commands)
-        heights.append(np.array(curve))
+        heights.append(simulate(commands, seed=seed, rate_hz=rate)[:, 1])
         strategies.append(strategy)
     return TrialData(list(range(1, n + 1)), strategies, inputs, heights)
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from burrowlab.robot.gaits import generate_commands, n_samples_for, sample_times
 from burrowlab.robot.seeding import trial_streams
-from burrowlab.sim import Bed, BurrowSim, SimParams
+from burrowlab.sim import Bed, BurrowSim, SimParams, simulate
 
 RATE = 2.53
 N = n_samples_for(60, RATE)
@@ -13,14 +13,7 @@ SEEDS = range(6)
 
 def run_trial(commands: np.ndarray, seed: int) -> np.ndarray:
     """Middle-sensor heights, one per sample, as the runner would record them."""
-    streams = trial_streams(seed)
-    sim = BurrowSim(bed=Bed.draw(SimParams(), streams.bed), noise=streams.noise)
-    heights = []
-    for k, command in enumerate(commands):
-        sim.set_goal(command)
-        sim.advance_to((k + 1) / RATE)
-        heights.append(sim.read().sensor_heights_cm[1])
-    return np.array(heights)
+    return simulate(commands, seed=seed, rate_hz=RATE)[:, 1]
 
 
 def fold_with_wriggle() -> np.ndarray:

@@ -1,3 +1,3 @@
-from burrowlab.sim.granular import Bed, BurrowSim, SimParams, SimReading
+from burrowlab.sim.granular import Bed, BurrowSim, SimParams, SimReading, simulate
 
-__all__ = ["Bed", "BurrowSim", "SimParams", "SimReading"]
+__all__ = ["Bed", "BurrowSim", "SimParams", "SimReading", "simulate"]

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from burrowlab.robot.body import N_MOTORS, BodyGeometry, clip_joint, forward_kinematics
+from burrowlab.robot.seeding import trial_streams
 from burrowlab.robot.sensing import PAPER_K
 
 GRAVITY = 9.81
@@ -277,3 +278,17 @@ def _quaternion(rotation: np.ndarray) -> np.ndarray:
             (rotation[1, 0] - rotation[0, 1]) / (4 * w),
         ]
     )
+
+
+def simulate(commands_deg: np.ndarray, *, seed: int, rate_hz: float, params: SimParams | None = None) -> np.ndarray:
+    """Play a command sequence in the bed of ``seed``: (n, 3) head/middle/tail heights (cm), each read one period
+    after its command, as the runner records them."""
+    params = params or SimParams()
+    streams = trial_streams(seed)
+    sim = BurrowSim(bed=Bed.draw(params, streams.bed), noise=streams.noise, params=params)
+    heights = np.empty((len(commands_deg), 3))
+    for k, command in enumerate(commands_deg):
+        sim.set_goal(command)
+        sim.advance_to((k + 1) / rate_hz)
+        heights[k] = sim.read().sensor_heights_cm
+    return heights
