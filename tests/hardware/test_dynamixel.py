@@ -112,3 +112,16 @@ def test_an_overload_alert_stops_everything_and_latches_until_reboot(hardware):
     robot.start_trial(seed=1, rate_hz=10)
     assert all(s.get(emu.TORQUE_ENABLE, 1) == 1 for s in bus.servos.values())
     assert robot.read().extras["max_temperature_c"] == 31.0
+
+
+def test_each_trial_sets_the_motion_profile_and_watchdog_from_its_rate(hardware):
+    from burrowlab.hardware.dynamixel import motion_profile
+
+    bus, _, robot = hardware
+    robot.start_trial(seed=0, rate_hz=2.53)
+    velocity, acceleration, watchdog = motion_profile(2.53)
+    assert (velocity, watchdog) == (266, 60)
+    for servo in bus.servos.values():
+        assert servo.get(emu.PROFILE_VELOCITY, 4) == velocity and servo.get(emu.PROFILE_ACCELERATION, 4) == acceleration
+        assert servo.get(emu.BUS_WATCHDOG, 1) == watchdog
+    assert motion_profile(50)[2] == 3 and motion_profile(0.01)[2] == 127

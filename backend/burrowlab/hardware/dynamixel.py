@@ -54,6 +54,19 @@ def ticks_to_joint(ticks: np.ndarray) -> np.ndarray:
     return np.asarray(ticks, dtype=float) / TICKS_PER_DEG - SERVO_OFFSET_DEG
 
 
+def motion_profile(rate_hz: float) -> tuple[int, int, int]:
+    """Profile velocity, profile acceleration and bus watchdog for a trial's rate.
+
+    Full speed (61 rpm), reached within a quarter of a control period, so a command is followed as fast as the servo
+    can; the watchdog stops the servos if the host goes silent for three periods (at most 2.54 s).
+    """
+    period_min = 1.0 / rate_hz / 60.0
+    velocity = round(61 / 0.229)  # 0.229 rpm per unit
+    acceleration = max(1, min(32767, round(61 / (period_min / 4) / 214.577)))  # 214.577 rev/min² per unit
+    watchdog = max(1, min(127, int(np.ceil(3.0 / rate_hz / 0.02))))  # 20 ms per unit
+    return velocity, acceleration, watchdog
+
+
 def describe_error(bits: int) -> str:
     return ", ".join(name for bit, name in ERROR_BITS.items() if bits & (1 << bit)) or f"bits {bits:#04x}"
 
@@ -162,6 +175,18 @@ class DynamixelRobot:
         if self.alert is not None:
             a = self.alert
             raise RobotFault(f"motor {a.motor} (id {a.servo_id}) raised {a.description}; reboot the robot first")
+        velocity, acceleration, watchdog = motion_profile(rate_hz)
+        for servo_id in self.ids:
+            for size, address, value in (
+                (4, reg.PROFILE_VELOCITY, velocity),
+                (4, reg.PROFILE_ACCELERATION, acceleration),
+                (1, reg.BUS_WATCHDOG, 0),  # a watchdog that has fired must be cleared before it is set again
+                (1, reg.BUS_WATCHDOG, watchdog),
+            ):
+                write = self._packets.write4ByteTxRx if size == 4 else self._packets.write1ByteTxRx
+                self._retry(
+                    f"profile id {servo_id}", lambda w=write, i=servo_id, a=address, v=value: w(self._port, i, a, v)
+                )
         if self._torque_off:
             for servo_id in self.ids:
                 self._retry(
