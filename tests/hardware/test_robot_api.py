@@ -92,3 +92,19 @@ def test_servo_health_is_stored_and_a_hot_servo_pauses_the_queue(emulated):
     csv_text = client.get(f"/api/trials/{first}/samples.csv").text
     assert csv_text.splitlines()[0].endswith("max_load_pct,min_voltage_v,max_temperature_c")
     client.post("/api/queue/pause")
+
+
+def test_a_stalled_sensor_stream_fails_the_trial_with_a_clear_reason(make_client):
+    bus = emu.ServoBusEmulator(list(range(1, 11)))
+    board = emu.SensorBoardEmulator(lambda: (44.0, 33.0, 22.0))
+    try:
+        client = make_client(robot="dynamixel", dxl_port=bus.device, sensor_port=board.device)
+        board.paused = True  # the board is on but sends nothing
+        batch = client.post(
+            "/api/batches", json={"strategy": "random", "count": 1, "duration_s": 1, "rate_hz": 10}
+        ).json()
+        (trial,) = wait_until_finished(client, batch["trial_ids"], timeout_s=20)
+        assert trial["status"] == "failed" and "sensor stream stalled" in trial["exit_reason"]
+    finally:
+        bus.close()
+        board.close()
