@@ -151,8 +151,8 @@ def hardware_check(
     from rich.console import Console
     from rich.table import Table
 
+    from burrowlab.hardware.control_table import MODEL_2XL430
     from burrowlab.hardware.dynamixel import DynamixelRobot
-    from burrowlab.hardware.emulator import MODEL_2XL430
     from burrowlab.hardware.protocol import RobotFault
 
     settings = _settings(dxl_port=port, sensor_port=sensor_port, dxl_baud=baud)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from burrowlab.db import make_engine, make_sessionmaker
+from burrowlab.hardware import control_table as reg
 from burrowlab.hardware import emulator as emu
 from burrowlab.hardware.dynamixel import DynamixelRobot, default_motor_ids, joint_to_ticks, ticks_to_joint
 from burrowlab.hardware.protocol import Robot, RobotFault
@@ -53,10 +54,10 @@ def test_connect_configures_every_axis(hardware):
     bus, _, robot = hardware
     robot.connect()
     for servo in bus.servos.values():
-        assert servo.get(emu.TORQUE_ENABLE, 1) == 1 and servo.get(emu.OPERATING_MODE, 1) == 3
-        assert (servo.get(emu.MIN_POSITION_LIMIT, 4), servo.get(emu.MAX_POSITION_LIMIT, 4)) == (683, 3413)
-        assert servo.get(emu.RETURN_DELAY, 1) == 0
-        assert servo.get(emu.INDIRECT_ADDRESS, 2) == emu.PRESENT_POSITION
+        assert servo.get(reg.TORQUE_ENABLE, 1) == 1 and servo.get(reg.OPERATING_MODE, 1) == 3
+        assert (servo.get(reg.MIN_POSITION_LIMIT, 4), servo.get(reg.MAX_POSITION_LIMIT, 4)) == (683, 3413)
+        assert servo.get(reg.RETURN_DELAY, 1) == 0
+        assert servo.get(reg.INDIRECT_ADDRESS, 2) == reg.PRESENT_POSITION
 
 
 def test_a_full_trial_runs_on_the_emulated_robot(hardware, sessions):
@@ -105,12 +106,12 @@ def test_an_overload_alert_stops_everything_and_latches_until_reboot(hardware):
     bus.inject(9, "overload")  # pitch_4
     with pytest.raises(RobotFault, match=r"pitch_4.*overload"):
         robot.read()
-    wait_for(lambda: all(s.get(emu.TORQUE_ENABLE, 1) == 0 for s in bus.servos.values()), timeout_s=2)
+    wait_for(lambda: all(s.get(reg.TORQUE_ENABLE, 1) == 0 for s in bus.servos.values()), timeout_s=2)
     with pytest.raises(RobotFault, match="reboot"):
         robot.start_trial(seed=1, rate_hz=10)
     robot.reboot()
     robot.start_trial(seed=1, rate_hz=10)
-    assert all(s.get(emu.TORQUE_ENABLE, 1) == 1 for s in bus.servos.values())
+    assert all(s.get(reg.TORQUE_ENABLE, 1) == 1 for s in bus.servos.values())
     assert robot.read().extras["max_temperature_c"] == 31.0
 
 
@@ -122,6 +123,6 @@ def test_each_trial_sets_the_motion_profile_and_watchdog_from_its_rate(hardware)
     velocity, acceleration, watchdog = motion_profile(2.53)
     assert (velocity, watchdog) == (266, 60)
     for servo in bus.servos.values():
-        assert servo.get(emu.PROFILE_VELOCITY, 4) == velocity and servo.get(emu.PROFILE_ACCELERATION, 4) == acceleration
-        assert servo.get(emu.BUS_WATCHDOG, 1) == watchdog
+        assert servo.get(reg.PROFILE_VELOCITY, 4) == velocity and servo.get(reg.PROFILE_ACCELERATION, 4) == acceleration
+        assert servo.get(reg.BUS_WATCHDOG, 1) == watchdog
     assert motion_profile(50)[2] == 3 and motion_profile(0.01)[2] == 127

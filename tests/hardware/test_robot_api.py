@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from burrowlab.hardware import control_table as reg
 from burrowlab.hardware import emulator as emu
 
 from tests.conftest import wait_for, wait_until_finished
@@ -67,7 +68,7 @@ def test_an_overload_fails_the_trial_and_blocks_the_next_until_reboot(emulated):
     assert first["status"] == "failed" and "pitch_1" in first["exit_reason"] and "overload" in first["exit_reason"]
     assert second["status"] == "failed" and "reboot" in second["exit_reason"]
     alert = client.get("/api/robot").json()["alert"]
-    assert alert == {"motor": "pitch_1", "id": 3, "bits": emu.OVERLOAD_BIT, "description": "overload"}
+    assert alert == {"motor": "pitch_1", "id": 3, "bits": reg.OVERLOAD_BIT, "description": "overload"}
     assert client.post("/api/robot/reboot").json()["alert"] is None
     again = client.post(
         "/api/batches", json={"strategy": "sinusoid", "count": 1, "duration_s": 1, "rate_hz": 10}
@@ -77,7 +78,7 @@ def test_an_overload_fails_the_trial_and_blocks_the_next_until_reboot(emulated):
 
 def test_servo_health_is_stored_and_a_hot_servo_pauses_the_queue(emulated):
     client, bus = emulated
-    bus.servos[5].put(emu.PRESENT_TEMPERATURE, 1, 80)  # pitch_2, over the 70 °C default limit
+    bus.servos[5].put(reg.PRESENT_TEMPERATURE, 1, 80)  # pitch_2, over the 70 °C default limit
     batch = client.post(
         "/api/batches", json={"strategy": "sinusoid", "count": 2, "duration_s": 1, "rate_hz": 10}
     ).json()

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from burrowlab.hardware import emulator as reg  # control-table addresses (the emulator shares the servo's table)
+from burrowlab.hardware import control_table as reg
 from burrowlab.hardware.protocol import Reading, RobotFault
 from burrowlab.robot.body import JOINT_LIMIT_DEG, MOTOR_NAMES, N_SEGMENTS, SERVO_OFFSET_DEG
 

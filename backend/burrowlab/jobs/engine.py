@@ -166,7 +166,7 @@ class JobEngine:
             return
         timer = threading.Timer(self._cancel_grace_s, self._force_cancel, (job_id, running.attempt))
         timer.daemon = True
-        self._timers.append(timer)
+        self._timers = [t for t in self._timers if t.is_alive()] + [timer]
         timer.start()
 
     def _set_cancel_flag(self, name: str) -> None:
