@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import logging
+import os
 import shutil
+import signal
+import socket
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import httpx
 import pytest
 from burrowlab.app import create_app
 from burrowlab.config import Settings
@@ -104,3 +110,37 @@ def wait_until_finished(client: TestClient, trial_ids: list[int], timeout_s: flo
         return trials if all(t["status"] in FINISHED for t in trials) else None
 
     return wait_for(done, timeout_s)  # type: ignore[return-value]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(data_dir: Path, port: int, timeout_s: float = 60.0, **env: str) -> subprocess.Popen:
+    """`burrowlab serve` as its own process, returned once /api/health answers."""
+    environment = {**os.environ, "BURROWLAB_DATA_DIR": str(data_dir), "BURROWLAB_PORT": str(port), **env}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "burrowlab", "serve"],
+        env=environment,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+    def up() -> bool:
+        try:
+            return httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    wait_for(up, timeout_s=timeout_s, interval_s=0.1)
+    return process
+
+
+def stop_server(process: subprocess.Popen) -> None:
+    process.send_signal(signal.SIGTERM)
+    try:
+        process.wait(20)
+    except subprocess.TimeoutExpired:
+        process.kill()

@@ -3,42 +3,12 @@ interrupted at the next start, and the queue resumes with the next trial."""
 
 from __future__ import annotations
 
-import os
 import signal
-import socket
 import sqlite3
-import subprocess
-import sys
-from pathlib import Path
 
 import httpx
 
-from tests.conftest import wait_for
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def start_server(data_dir: Path, port: int, **env: str) -> subprocess.Popen:
-    environment = {**os.environ, "BURROWLAB_DATA_DIR": str(data_dir), "BURROWLAB_PORT": str(port), **env}
-    process = subprocess.Popen(
-        [sys.executable, "-m", "burrowlab", "serve"],
-        env=environment,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-
-    def up() -> bool:
-        try:
-            return httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code == 200
-        except httpx.HTTPError:
-            return False
-
-    wait_for(up, timeout_s=30, interval_s=0.1)
-    return process
+from tests.conftest import free_port, start_server, stop_server, wait_for
 
 
 def test_sigkill_during_a_trial_keeps_committed_samples_and_the_queue_resumes(tmp_path):
@@ -77,5 +47,4 @@ def test_sigkill_during_a_trial_keeps_committed_samples_and_the_queue_resumes(tm
         wait_for(lambda: httpx.get(f"{base}/api/trials/{second}").json()["status"] == "succeeded", timeout_s=30)
         assert httpx.get(f"{base}/api/trials/{second}").json()["n_samples"] == 600
     finally:
-        restarted.send_signal(signal.SIGTERM)
-        restarted.wait(15)
+        stop_server(restarted)

@@ -9,9 +9,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import signal
-import subprocess
-import sys
 from pathlib import Path
 from urllib.parse import urlparse
 
@@ -19,8 +16,7 @@ import httpx
 import pytest
 from playwright.sync_api import expect
 
-from tests.conftest import wait_for
-from tests.test_crash import free_port
+from tests.conftest import free_port, start_server, stop_server, wait_for
 
 CHROMIUM = Path(os.environ.get("BURROWLAB_CHROMIUM", "/usr/bin/chromium"))
 DIST = Path(__file__).resolve().parents[2] / "frontend" / "dist" / "index.html"
@@ -36,34 +32,14 @@ pytestmark = [
 def server(tmp_path_factory):
     data = tmp_path_factory.mktemp("e2e")
     port, viser_port = free_port(), free_port()
-    env = {
-        **os.environ,
-        "BURROWLAB_DATA_DIR": str(data),
-        "BURROWLAB_PORT": str(port),
-        "BURROWLAB_SIM_SPEED": "10",
-        "BURROWLAB_VISER_PORT": str(viser_port),
-        "BURROWLAB_DASK_WORKERS": "1",
-    }
-    process = subprocess.Popen(
-        [sys.executable, "-m", "burrowlab", "serve"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    process = start_server(
+        data, port, BURROWLAB_SIM_SPEED="10", BURROWLAB_VISER_PORT=str(viser_port), BURROWLAB_DASK_WORKERS="1"
     )
     base = f"http://127.0.0.1:{port}"
-
-    def up() -> bool:
-        try:
-            return httpx.get(f"{base}/api/health", timeout=1).status_code == 200
-        except httpx.HTTPError:
-            return False
-
     try:
-        wait_for(up, timeout_s=60, interval_s=0.2)
         yield {"base": base, "port": port, "viser_port": httpx.get(f"{base}/api/live/scene").json()["port"]}
     finally:
-        process.send_signal(signal.SIGTERM)
-        try:
-            process.wait(20)
-        except subprocess.TimeoutExpired:
-            process.kill()
+        stop_server(process)
 
 
 @pytest.fixture(scope="module")

@@ -14,9 +14,8 @@ from burrowlab.config import Settings
 from burrowlab.single import AlreadyRunning, InstanceLock
 from fastapi.testclient import TestClient
 
-from tests.conftest import wait_for
+from tests.conftest import free_port, wait_for
 from tests.learning.test_api import finished_trials, train, wait_for_model
-from tests.test_crash import free_port
 
 DASK = Path(sys.executable).parent / "dask"
 

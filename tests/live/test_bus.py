@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from burrowlab.live.bus import LiveBus
 
-from tests.conftest import wait_until_finished
+from tests.conftest import free_port, wait_until_finished
 
 
 def test_the_bus_numbers_messages_and_replays_after_a_sequence_number():
@@ -96,7 +96,6 @@ def test_bad_resume_parameters_are_refused(client, query):
 
 
 def test_the_3d_view_follows_the_live_samples(make_client, tmp_path):
-    from tests.test_crash import free_port
 
     client = make_client(sim_speed=20.0, viser=True, viser_port=free_port())
     scene = client.get("/api/live/scene").json()
