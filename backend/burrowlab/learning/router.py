@@ -11,9 +11,13 @@ from burrowlab.learning.schemas import AliasRequest, ModelDetail, ModelRead, Tra
 router = APIRouter(prefix="/api/models", tags=["models"])
 
 
+def _with_aliases(read: ModelRead, aliases: list[str]) -> ModelRead:
+    read.aliases = aliases
+    return read
+
+
 def _read(session: SessionDep, record: HeightModelRecord, model: type[ModelRead] = ModelRead) -> ModelRead:
-    aliases = models.aliases_of(session, model_ids=[record.id])[record.id]
-    return model.model_validate({**model.model_validate(record).model_dump(), "aliases": aliases})
+    return _with_aliases(model.model_validate(record), models.aliases_of(session, model_ids=[record.id])[record.id])
 
 
 @router.post("", status_code=202, response_model=TrainAccepted)
@@ -30,10 +34,7 @@ def train_model(
 def list_models(session: SessionDep, limit: Limit = 100, offset: Offset = 0) -> list[ModelRead]:
     records = models.list_models(session, limit=limit, offset=offset)
     aliases = models.aliases_of(session, model_ids=[r.id for r in records])
-    return [
-        ModelRead.model_validate({**ModelRead.model_validate(r).model_dump(), "aliases": aliases[r.id]})
-        for r in records
-    ]
+    return [_with_aliases(ModelRead.model_validate(r), aliases[r.id]) for r in records]
 
 
 @router.get("/aliases/{alias}", response_model=ModelDetail)

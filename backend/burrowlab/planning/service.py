@@ -110,12 +110,16 @@ def executions(session: Session, *, plan: PlanRecord) -> list[Execution]:
     """Each trial that played this plan, with its measured middle height against the prediction."""
     linked = session.scalars(select(Trial).where(Trial.plan_id == plan.id).order_by(Trial.id)).all()
     predicted = np.asarray(plan.predicted_height_cm or [], dtype=float)
+    curves: dict[int, list[float]] = {t.id: [] for t in linked}
+    for trial_id, height in session.execute(  # one query for every execution's samples
+        select(Sample.trial_id, Sample.height_mid_cm)
+        .where(Sample.trial_id.in_(curves))
+        .order_by(Sample.trial_id, Sample.seq)
+    ):
+        curves[trial_id].append(height)
     result = []
     for trial in linked:
-        measured = np.asarray(
-            session.scalars(select(Sample.height_mid_cm).where(Sample.trial_id == trial.id).order_by(Sample.seq)).all(),
-            dtype=float,
-        )
+        measured = np.asarray(curves[trial.id], dtype=float)
         n = min(len(measured), len(predicted))
         final_measured = float(measured[n - 1]) if n else None
         final_predicted = float(predicted[n - 1]) if n else None
