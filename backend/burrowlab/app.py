@@ -9,17 +9,21 @@ from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
+from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy import text
 from starlette.concurrency import run_in_threadpool
 
 from burrowlab import __version__
+from burrowlab.auth.deps import RedactTokens
+from burrowlab.auth.policy import AuthPolicy
+from burrowlab.auth.router import router as auth_router
 from burrowlab.calibrations.router import router as calibrations_router
 from burrowlab.config import Settings
 from burrowlab.db import make_engine, make_sessionmaker, migrate
 from burrowlab.deps import RunnerDep, SessionDep, SettingsDep
-from burrowlab.errors import install_error_handlers, validation_details
+from burrowlab.errors import install_error_handlers, install_fault_handlers, validation_details
 from burrowlab.hardware.dynamixel import DynamixelRobot
 from burrowlab.hardware.protocol import Robot
 from burrowlab.hardware.router import router as robot_router
@@ -30,6 +34,7 @@ from burrowlab.learning.router import router as models_router
 from burrowlab.learning.service import TRAIN_KIND, make_train_kind
 from burrowlab.live.bus import LiveBus
 from burrowlab.live.router import router as live_router
+from burrowlab.live.router import socket_router as live_socket_router
 from burrowlab.live.scene import PoseScene
 from burrowlab.planning.loops import LoopDriver
 from burrowlab.planning.router import loops_router
@@ -77,11 +82,14 @@ def thread_limits(threads: int) -> dict[str, str]:
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
+    auth = AuthPolicy.resolve(settings.auth, settings.host)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         # Whatever started is stopped again, in reverse order, also when a later step fails to start.
         async with AsyncExitStack() as started:
+            log.log(auth.log_level, "%s", auth.reason)
+            logging.getLogger("uvicorn.access").addFilter(RedactTokens())
             lock = InstanceLock(settings.data_dir)
             lock.acquire()
             started.callback(lock.release)
@@ -139,12 +147,22 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         summary="Gait trials, datasets, height models and plans for a burrowing snake robot.",
         lifespan=lifespan,
     )
+    app.state.auth = auth
+    install_fault_handlers(app)
     install_error_handlers(app)
+    if settings.cors_origins:  # closed unless origins are named: no page elsewhere may call the API
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "POST", "DELETE"],
+            allow_headers=["Authorization", "Content-Type", "Last-Event-ID"],
+        )
 
     @app.exception_handler(RequestValidationError)
     async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
         return JSONResponse(status_code=422, content={"detail": validation_details(exc.errors())})
 
+    app.include_router(auth_router)
     app.include_router(trials_router)
     app.include_router(calibrations_router)
     app.include_router(jobs_router)
@@ -152,9 +170,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(plans_router)
     app.include_router(loops_router)
     app.include_router(live_router)
+    app.include_router(live_socket_router)
     app.include_router(robot_router)
 
-    @app.get("/api/health", tags=["health"])
+    @app.get("/api/health", tags=["health"], responses={503: {"description": "the database is unavailable"}})
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:
         session.execute(text("SELECT 1"))
         state, trial_id = runner.state()
@@ -165,6 +184,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             "sim_speed": current.sim_speed if runner.robot.kind == "sim" else None,
             "queue": state,
             "current_trial_id": trial_id,
+            "auth": auth.enabled,
             "jobs": {"scheduler": app.state.engine.client.scheduler.address, "embedded": not current.dask_scheduler},
         }
 

@@ -109,6 +109,74 @@ def campaign(
     typer.echo(f"wrote {csv_path}, {out / 'results.png'} and {database}")
 
 
+token = typer.Typer(
+    help="API tokens: create, list, revoke (they act on the configured database).", no_args_is_help=True
+)
+app.add_typer(token, name="token")
+
+
+def _token_sessions(data_dir: Path | None):  # type: ignore[no-untyped-def]
+    from burrowlab.db import make_engine, make_sessionmaker, migrate
+
+    settings = _settings(data_dir=data_dir)
+    migrate(settings.sqlalchemy_url)
+    return make_sessionmaker(make_engine(settings.sqlalchemy_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms))
+
+
+@token.command("create")
+def token_create(
+    name: Annotated[str, typer.Option(help="who holds it, e.g. alice")],
+    scope: Annotated[str, typer.Option(help="read, operate or admin (each includes the ones before)")],
+    data_dir: Annotated[Path | None, typer.Option(help="BURROWLAB_DATA_DIR")] = None,
+) -> None:
+    """Create a token and print it, alone on the last line. It is shown this once: only its hash is stored."""
+    from burrowlab.auth import service as tokens
+    from burrowlab.auth.models import Scope
+    from burrowlab.auth.schemas import TokenCreate
+
+    if scope not in {s.value for s in Scope}:
+        raise typer.BadParameter(f"{scope!r} is not one of read, operate, admin", param_hint="--scope")
+    try:
+        request = TokenCreate(name=name, scope=Scope(scope))
+    except ValidationError as error:
+        raise typer.BadParameter(error.errors()[0]["msg"], param_hint="--name") from None
+    with _token_sessions(data_dir).begin() as session:
+        row, secret = tokens.create_token(session, name=request.name, scope=request.scope)
+        typer.echo(f"token {row.id} for {row.name!r}, scope {row.scope}; send it as 'Authorization: Bearer <token>':")
+    typer.echo(secret)
+
+
+@token.command("list")
+def token_list(
+    data_dir: Annotated[Path | None, typer.Option(help="BURROWLAB_DATA_DIR")] = None,
+    include_revoked: Annotated[bool, typer.Option(help="show revoked tokens too")] = False,
+) -> None:
+    """The tokens (never their secrets)."""
+    from burrowlab.auth import service as tokens
+
+    with _token_sessions(data_dir)() as session:
+        for row in tokens.list_tokens(session, include_revoked=include_revoked):
+            revoked = f", revoked {row.revoked_at:%Y-%m-%d %H:%M}" if row.revoked_at else ""
+            typer.echo(f"{row.id}\t{row.name}\t{row.scope}\tcreated {row.created_at:%Y-%m-%d %H:%M}{revoked}")
+
+
+@token.command("revoke")
+def token_revoke(
+    token_id: Annotated[int, typer.Argument(help="the token's id (see `burrowlab token list`)", min=1)],
+    data_dir: Annotated[Path | None, typer.Option(help="BURROWLAB_DATA_DIR")] = None,
+) -> None:
+    """Revoke a token: it stops working at once, also on a running server."""
+    from burrowlab.auth import service as tokens
+    from burrowlab.errors import NotFound
+
+    try:
+        with _token_sessions(data_dir).begin() as session:
+            row = tokens.revoke_token(session, token_id=token_id)
+            typer.echo(f"revoked token {row.id} ({row.name!r})")
+    except NotFound as error:
+        raise typer.BadParameter(error.detail, param_hint="TOKEN_ID") from None
+
+
 hardware = typer.Typer(help="The real robot: check it, or emulate it.", no_args_is_help=True)
 app.add_typer(hardware, name="hardware")
 

@@ -12,6 +12,7 @@ from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from burrowlab import __version__
+from burrowlab.auth.policy import AuthMode
 from burrowlab.robot.body import AxisOrder, BodyGeometry
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -63,6 +64,10 @@ class Settings(BaseSettings):
     )
     frontend_dir: Path = Field(REPO_ROOT / "frontend" / "dist", description="the built dashboard")
     job_cancel_grace_s: float = Field(5.0, gt=0.0, description="how long a cancelled task may take to stop")
+    auth: AuthMode = Field("auto", description="tokens needed? auto: off on a loopback host, on for any other")
+    cors_origins: list[str] = Field(
+        default_factory=list, description="JSON list of origins whose pages may call the API; default: none"
+    )
 
     @field_validator("segment_lengths_m")
     @classmethod

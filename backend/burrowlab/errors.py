@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import errno
+import logging
 import math
+import uuid
 from collections.abc import Sequence
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import OperationalError
+
+log = logging.getLogger(__name__)
 
 
 class DomainError(Exception):
@@ -48,6 +54,65 @@ def install_error_handlers(app: FastAPI) -> None:
         else:
             body = {"detail": exc.detail}
         return JSONResponse(status_code=exc.status_code, content=body)
+
+
+# What the database driver says, and what the user is told. The text of the error itself (SQL, paths) is logged,
+# never sent: an error body must not describe the server's insides.
+STORAGE_FAULTS = (
+    (("database or disk is full", "no space left", "could not extend file"), "the disk holding the database is full"),
+    (("readonly", "read-only"), "the database is read-only (is the data directory mounted read-only?)"),
+    (("disk i/o error",), "the database's disk reported an I/O error"),
+    (("database is locked", "could not obtain lock"), "the database is busy; retry in a moment"),
+)
+FILE_FAULTS = {
+    errno.ENOSPC: "the data disk is full",
+    errno.EDQUOT: "the data disk's quota is used up",
+    errno.EROFS: "the data directory is read-only",
+}
+
+
+def storage_fault(error: BaseException) -> str | None:
+    """What is wrong with the storage, if this error says so; None for any other error."""
+    if isinstance(error, OperationalError):
+        text = str(error.orig).lower()
+        for needles, message in STORAGE_FAULTS:
+            if any(needle in text for needle in needles):
+                return message
+        return "the database is unavailable"
+    if isinstance(error, OSError) and error.errno in FILE_FAULTS:
+        return FILE_FAULTS[error.errno]
+    return None
+
+
+def install_fault_handlers(app: FastAPI) -> None:
+    """503 for storage faults, a bare 500 for anything else: both logged in full, neither with a traceback."""
+
+    @app.exception_handler(OperationalError)
+    async def _database(_request: Request, exc: OperationalError) -> JSONResponse:
+        return _unavailable(exc)
+
+    @app.exception_handler(OSError)
+    async def _files(_request: Request, exc: OSError) -> JSONResponse:
+        if storage_fault(exc) is None:
+            return _internal(exc)
+        return _unavailable(exc)
+
+    @app.exception_handler(Exception)
+    async def _anything(_request: Request, exc: Exception) -> JSONResponse:
+        return _internal(exc)
+
+
+def _unavailable(exc: BaseException) -> JSONResponse:
+    message = storage_fault(exc) or "storage is unavailable"
+    log.error("storage fault: %s (%s: %s)", message, type(exc).__name__, exc)
+    detail = f"{message}; this request stored nothing (each request is one transaction)"
+    return JSONResponse(status_code=503, content={"detail": detail}, headers={"Retry-After": "30"})
+
+
+def _internal(exc: BaseException) -> JSONResponse:
+    error_id = uuid.uuid4().hex[:12]
+    log.error("internal error %s", error_id, exc_info=exc)
+    return JSONResponse(status_code=500, content={"detail": f"internal error (logged as {error_id})"})
 
 
 def _json_safe(value: Any) -> Any:

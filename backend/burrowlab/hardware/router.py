@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
+from burrowlab.auth.deps import ADMIN, AUTH_RESPONSES, OPERATE, READ
 from burrowlab.deps import RunnerDep
 from burrowlab.errors import Conflict
 
-router = APIRouter(prefix="/api/robot", tags=["robot"])
+router = APIRouter(prefix="/api/robot", tags=["robot"], dependencies=[READ], responses=AUTH_RESPONSES)
 
 
 def _describe(runner: RunnerDep) -> dict:
@@ -31,21 +32,21 @@ def robot_status(runner: RunnerDep) -> dict:
     return _describe(runner)
 
 
-@router.post("/estop")
+@router.post("/estop", dependencies=[OPERATE])
 def emergency_stop(runner: RunnerDep) -> dict:
     """Latch the emergency stop: the running trial ends now (aborted), torque goes off, no trial runs until cleared."""
     stopped = runner.estop()
     return {**_describe(runner), "aborted_trial_id": stopped}
 
 
-@router.post("/estop/clear")
+@router.post("/estop/clear", dependencies=[OPERATE])
 def clear_emergency_stop(runner: RunnerDep) -> dict:
     """Unlatch the emergency stop; the queue carries on (unless it was paused)."""
     runner.clear_estop()
     return _describe(runner)
 
 
-@router.post("/reboot")
+@router.post("/reboot", dependencies=[ADMIN])
 def reboot(runner: RunnerDep) -> dict:
     """Reboot every servo and apply the settings again, clearing a latched hardware alert. 409 while a trial runs."""
     if runner.state()[1] is not None:

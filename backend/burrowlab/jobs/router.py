@@ -10,12 +10,13 @@ from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from burrowlab.api_types import IdPath, Limit, Offset
+from burrowlab.auth.deps import AUTH_RESPONSES, OPERATE, READ
 from burrowlab.deps import EngineDep, SessionDep
 from burrowlab.jobs import service as jobs
 from burrowlab.jobs.models import JOB_FINISHED, JobStatus
 from burrowlab.jobs.schemas import JobEventRead, JobRead
 
-router = APIRouter(prefix="/api/jobs", tags=["jobs"])
+router = APIRouter(prefix="/api/jobs", tags=["jobs"], dependencies=[READ], responses=AUTH_RESPONSES)
 
 EVENT_POLL_S = 0.2
 KEEPALIVE_S = 15.0
@@ -39,7 +40,7 @@ def get_job(job_id: IdPath, session: SessionDep) -> JobRead:
     return JobRead.model_validate(jobs.get_job(session, job_id=job_id))
 
 
-@router.post("/{job_id}/cancel", response_model=JobRead)
+@router.post("/{job_id}/cancel", response_model=JobRead, dependencies=[OPERATE])
 def cancel_job(job_id: IdPath, session: SessionDep, engine: EngineDep) -> JobRead:
     """Cancel a job: at once if it has not started; a running task stops at its next check (forced after a grace
     period). 409 if the job has already finished."""

@@ -3,12 +3,13 @@ from __future__ import annotations
 from fastapi import APIRouter, BackgroundTasks, Response
 
 from burrowlab.api_types import IdPath, Limit, Offset
+from burrowlab.auth.deps import ADMIN, AUTH_RESPONSES, OPERATE, READ
 from burrowlab.deps import EngineDep, SessionDep, SettingsDep
 from burrowlab.learning import service as models
 from burrowlab.learning.models import HeightModelRecord
 from burrowlab.learning.schemas import AliasRequest, ModelDetail, ModelRead, TrainAccepted, TrainRequest
 
-router = APIRouter(prefix="/api/models", tags=["models"])
+router = APIRouter(prefix="/api/models", tags=["models"], dependencies=[READ], responses=AUTH_RESPONSES)
 
 
 def _with_aliases(read: ModelRead, aliases: list[str]) -> ModelRead:
@@ -20,7 +21,7 @@ def _read(session: SessionDep, record: HeightModelRecord, model: type[ModelRead]
     return _with_aliases(model.model_validate(record), models.aliases_of(session, model_ids=[record.id])[record.id])
 
 
-@router.post("", status_code=202, response_model=TrainAccepted)
+@router.post("", status_code=202, response_model=TrainAccepted, dependencies=[OPERATE])
 def train_model(
     request: TrainRequest, session: SessionDep, engine: EngineDep, settings: SettingsDep, background: BackgroundTasks
 ) -> TrainAccepted:
@@ -47,13 +48,13 @@ def get_model(model_id: IdPath, session: SessionDep) -> ModelRead:
     return _read(session, models.get_model(session, model_id=model_id), ModelDetail)
 
 
-@router.post("/{model_id}/alias", response_model=ModelDetail)
+@router.post("/{model_id}/alias", response_model=ModelDetail, dependencies=[OPERATE])
 def set_alias(model_id: IdPath, request: AliasRequest, session: SessionDep) -> ModelRead:
     """Point an alias (e.g. "champion") at this model; it moves from whichever model had it."""
     return _read(session, models.set_alias(session, model_id=model_id, alias=request.alias), ModelDetail)
 
 
-@router.delete("/{model_id}", status_code=204)
+@router.delete("/{model_id}", status_code=204, dependencies=[ADMIN])
 def delete_model(model_id: IdPath, session: SessionDep) -> Response:
     """Remove the model's row, its aliases and its weights file; 409 while it is training."""
     models.delete_model(session, model_id=model_id)

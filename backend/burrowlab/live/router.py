@@ -14,6 +14,8 @@ from fastapi import APIRouter, Query, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from burrowlab.api_types import IdPath
+from burrowlab.auth.deps import AUTH_RESPONSES, READ, AuthError, authorize
+from burrowlab.auth.models import Scope
 from burrowlab.deps import SessionDep
 from burrowlab.errors import Conflict, Unavailable
 from burrowlab.live.bus import LiveBus
@@ -22,7 +24,8 @@ from burrowlab.robot.body import MOTOR_NAMES
 from burrowlab.trials import service as trials
 from burrowlab.trials.columns import HEIGHT_COLUMNS, POS_COLUMNS
 
-router = APIRouter(tags=["live"])
+router = APIRouter(tags=["live"], dependencies=[READ], responses=AUTH_RESPONSES)
+socket_router = APIRouter(tags=["live"])  # HTTP dependencies do not apply to a WebSocket: it checks its token itself
 
 BATCH_INTERVAL_S = 0.1
 HEARTBEAT_S = 5.0  # an idle connection still sends, so a vanished client is noticed
@@ -80,12 +83,17 @@ def trial_replay(trial_id: IdPath, request: Request, session: SessionDep) -> Res
     return HTMLResponse(viser_client_html())
 
 
-@router.websocket("/api/live")
+@socket_router.websocket("/api/live")
 async def live(
     websocket: WebSocket, session_id: str | None = None, since: Annotated[int | None, Query(ge=0)] = None
 ) -> None:
     bus: LiveBus = websocket.app.state.bus
     await websocket.accept()
+    try:
+        authorize(websocket, Scope.read)
+    except AuthError as error:  # accepted first, so that a browser sees why: 4401 no valid token, 4403 scope
+        await websocket.close(code=4000 + error.status_code, reason=error.detail)
+        return
     await websocket.send_json({"type": "schema", "session_id": bus.session_id, "seq": bus.last_seq, "messages": SCHEMA})
     cursor = bus.last_seq
     if since is not None:

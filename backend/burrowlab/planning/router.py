@@ -7,6 +7,7 @@ from fastapi import APIRouter, BackgroundTasks
 from fastapi.responses import Response
 
 from burrowlab.api_types import IdPath, Limit, Offset
+from burrowlab.auth.deps import AUTH_RESPONSES, OPERATE, READ
 from burrowlab.deps import EngineDep, LoopDriverDep, RunnerDep, SessionDep
 from burrowlab.planning import loops
 from burrowlab.planning import service as plans
@@ -25,11 +26,11 @@ from burrowlab.planning.schemas import (
 from burrowlab.robot.body import MOTOR_NAMES
 from burrowlab.trials import service as trials
 
-router = APIRouter(prefix="/api/plans", tags=["plans"])
-loops_router = APIRouter(prefix="/api/loops", tags=["loops"])
+router = APIRouter(prefix="/api/plans", tags=["plans"], dependencies=[READ], responses=AUTH_RESPONSES)
+loops_router = APIRouter(prefix="/api/loops", tags=["loops"], dependencies=[READ], responses=AUTH_RESPONSES)
 
 
-@router.post("", status_code=202, response_model=PlanAccepted)
+@router.post("", status_code=202, response_model=PlanAccepted, dependencies=[OPERATE])
 def create_plan(
     request: PlanCreate, session: SessionDep, engine: EngineDep, background: BackgroundTasks
 ) -> PlanAccepted:
@@ -39,7 +40,7 @@ def create_plan(
     return PlanAccepted(plan_id=record.id, job_id=record.job_id)
 
 
-@router.post("/burst", status_code=202, response_model=PlanBurstAccepted)
+@router.post("/burst", status_code=202, response_model=PlanBurstAccepted, dependencies=[OPERATE])
 def create_plan_burst(
     request: PlanBurstCreate, session: SessionDep, engine: EngineDep, background: BackgroundTasks
 ) -> PlanBurstAccepted:
@@ -78,7 +79,7 @@ def get_plan(plan_id: IdPath, session: SessionDep) -> PlanDetail:
     return detail
 
 
-@router.post("/{plan_id}/execute", status_code=201, response_model=ExecuteAccepted)
+@router.post("/{plan_id}/execute", status_code=201, response_model=ExecuteAccepted, dependencies=[OPERATE])
 def execute_plan(
     plan_id: IdPath,
     session: SessionDep,
@@ -95,7 +96,7 @@ def execute_plan(
     )
 
 
-@loops_router.post("", status_code=201, response_model=LoopRead)
+@loops_router.post("", status_code=201, response_model=LoopRead, dependencies=[OPERATE])
 def start_loop(
     request: LoopCreate, session: SessionDep, driver: LoopDriverDep, background: BackgroundTasks
 ) -> LoopRead:
@@ -115,7 +116,7 @@ def get_loop(loop_id: IdPath, session: SessionDep) -> LoopRead:
     return LoopRead.model_validate(loops.get_loop(session, loop_id=loop_id))
 
 
-@loops_router.post("/{loop_id}/cancel", response_model=LoopRead)
+@loops_router.post("/{loop_id}/cancel", response_model=LoopRead, dependencies=[OPERATE])
 def cancel_loop(loop_id: IdPath, session: SessionDep) -> LoopRead:
     """Stop advancing the loop; 409 if it has ended."""
     return LoopRead.model_validate(loops.cancel_loop(session, loop_id=loop_id))

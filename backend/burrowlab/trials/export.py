@@ -10,9 +10,55 @@ from sqlalchemy import Select, select
 from sqlalchemy.orm import sessionmaker
 
 from burrowlab.trials.columns import CSV_COLUMNS, SAMPLE_VALUE_COLUMNS
-from burrowlab.trials.models import Sample, Trial
+from burrowlab.trials.models import Batch, Sample, Trial
 
 ROWS_PER_CHUNK = 2000
+
+# A spreadsheet runs a cell that starts with one of these as a formula (OWASP "CSV injection"); tab and carriage
+# return are in the list because some spreadsheets skip them before looking.
+FORMULA_TRIGGERS = ("=", "+", "-", "@", "\t", "\r")
+BATCH_CSV_COLUMNS = (
+    "batch_id",
+    "name",
+    "notes",
+    "strategy",
+    "preset",
+    "seed",
+    "count",
+    "duration_s",
+    "rate_hz",
+    "created_at",
+)
+
+
+def spreadsheet_safe(text: str | None) -> str:
+    """User-written text as a CSV cell that a spreadsheet shows as text: a leading ' disarms a formula."""
+    if not text:
+        return ""
+    return "'" + text if text.startswith(FORMULA_TRIGGERS) else text
+
+
+def batches_csv(batches: Sequence[Batch]) -> str:
+    """The batches with their names and notes. Only the people-written cells are escaped: numbers stay numbers."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(BATCH_CSV_COLUMNS)
+    for b in batches:
+        writer.writerow(
+            [
+                b.id,
+                spreadsheet_safe(b.name),
+                spreadsheet_safe(b.notes),
+                b.strategy or "",
+                b.preset or "",
+                b.seed,
+                b.count,
+                b.duration_s,
+                b.rate_hz,
+                b.created_at.isoformat(),
+            ]
+        )
+    return buffer.getvalue()
 
 
 def samples_query(

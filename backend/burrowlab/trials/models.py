@@ -25,6 +25,8 @@ class Batch(Base):
     __tablename__ = "batches"
 
     id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str | None] = mapped_column()
+    notes: Mapped[str | None] = mapped_column()
     strategy: Mapped[str | None] = mapped_column()  # None for a preset that mixes strategies
     preset: Mapped[str | None] = mapped_column()
     params: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)

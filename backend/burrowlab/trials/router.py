@@ -3,9 +3,10 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, BackgroundTasks, Body, Query
-from fastapi.responses import StreamingResponse
+from fastapi.responses import Response, StreamingResponse
 
 from burrowlab.api_types import MAX_DB_INT, IdPath, IdQuery, Limit, Offset
+from burrowlab.auth.deps import AUTH_RESPONSES, OPERATE, READ
 from burrowlab.deps import RunnerDep, SessionDep, SessionmakerDep
 from burrowlab.errors import Invalid
 from burrowlab.robot.gaits import PARAMS_MODELS, TrialStrategy
@@ -26,7 +27,7 @@ from burrowlab.trials.schemas import (
     TrialRead,
 )
 
-router = APIRouter(prefix="/api")
+router = APIRouter(prefix="/api", dependencies=[READ], responses=AUTH_RESPONSES)
 
 MAX_IDS_IN_FILTER = 10_000
 
@@ -54,7 +55,7 @@ def list_strategies() -> list[StrategyInfo]:
     ]
 
 
-@router.post("/batches", status_code=201, response_model=BatchCreated, tags=["batches"])
+@router.post("/batches", status_code=201, response_model=BatchCreated, tags=["batches"], dependencies=[OPERATE])
 def create_batch(
     request: Annotated[BatchCreate, Body()], session: SessionDep, runner: RunnerDep, background: BackgroundTasks
 ) -> BatchCreated:
@@ -71,12 +72,21 @@ def list_batches(session: SessionDep, limit: Limit = 100, offset: Offset = 0) ->
     return [BatchRead.model_validate({**_batch_fields(b), "status_counts": counts[b.id]}) for b in batches]
 
 
+@router.get("/batches.csv", tags=["batches"], response_class=Response)
+def batches_csv(session: SessionDep) -> Response:
+    """Every batch with its name and notes, newest first; text that a spreadsheet would run as a formula is
+    prefixed with ' (the API's JSON keeps the text as written)."""
+    batches = trials.list_batches(session, limit=None)
+    headers = {"Content-Disposition": 'attachment; filename="batches.csv"'}
+    return Response(export.batches_csv(batches), media_type="text/csv", headers=headers)
+
+
 @router.get("/batches/{batch_id}", response_model=BatchRead, tags=["batches"])
 def get_batch(batch_id: IdPath, session: SessionDep) -> BatchRead:
     return _batch_read(session, trials.get_batch(session, batch_id=batch_id))
 
 
-@router.post("/batches/{batch_id}/cancel", response_model=BatchCancelled, tags=["batches"])
+@router.post("/batches/{batch_id}/cancel", response_model=BatchCancelled, tags=["batches"], dependencies=[OPERATE])
 def cancel_batch(batch_id: IdPath, session: SessionDep) -> BatchCancelled:
     """Drop the batch's queued trials (they are kept, marked aborted); a running trial is left to finish."""
     dropped = trials.cancel_batch(session, batch_id=batch_id)
@@ -197,20 +207,20 @@ def get_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
     )
 
 
-@router.post("/queue/pause", response_model=QueueRead, tags=["queue"])
+@router.post("/queue/pause", response_model=QueueRead, tags=["queue"], dependencies=[OPERATE])
 def pause_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
     """Stop taking new trials once the current one has finished."""
     runner.pause()
     return get_queue(session, runner)
 
 
-@router.post("/queue/resume", response_model=QueueRead, tags=["queue"])
+@router.post("/queue/resume", response_model=QueueRead, tags=["queue"], dependencies=[OPERATE])
 def resume_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
     runner.resume()
     return get_queue(session, runner)
 
 
-@router.post("/queue/abort", response_model=AbortResult, tags=["queue"])
+@router.post("/queue/abort", response_model=AbortResult, tags=["queue"], dependencies=[OPERATE])
 def abort_trial(runner: RunnerDep) -> AbortResult:
     """End the running trial now (its samples are kept, status aborted); 409 when none is running."""
     return AbortResult(aborted_trial_id=runner.abort())

@@ -15,6 +15,8 @@ Seed = Annotated[int, Field(ge=0, le=MAX_SEED, description="trial i of the batch
 Duration = Annotated[float, Field(gt=0.0, le=600.0, description="seconds per trial")]
 Rate = Annotated[float, Field(gt=0.0, le=100.0, description="samples per second")]
 Count = Annotated[int, Field(ge=1, le=MAX_TRIALS_PER_BATCH, description="number of trials")]
+BatchName = Annotated[str | None, Field(max_length=200, description="a label for people, e.g. 'fresh peanuts'")]
+Notes = Annotated[str | None, Field(max_length=5000, description="free text kept with the batch")]
 
 
 class _Request(BaseModel):
@@ -22,6 +24,8 @@ class _Request(BaseModel):
 
 
 class _Timed(_Request):
+    name: BatchName = None
+    notes: Notes = None
     seed: Seed = 0
     duration_s: Duration = 60.0
     rate_hz: Rate = 2.53
@@ -86,6 +90,8 @@ class _Read(BaseModel):
 
 class BatchRead(_Read):
     id: int
+    name: str | None
+    notes: str | None
     strategy: str | None
     preset: str | None
     params: dict[str, Any]

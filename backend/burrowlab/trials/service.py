@@ -37,6 +37,7 @@ def create_batch(session: Session, *, request: GaitBatch | PresetBatch) -> Batch
         planned = [PlannedTrial(request.strategy, request.params)] * request.count
         batch = Batch(strategy=request.strategy, preset=None, params=request.params.model_dump(), count=request.count)
     batch.seed, batch.duration_s, batch.rate_hz = request.seed, request.duration_s, request.rate_hz
+    batch.name, batch.notes = request.name, request.notes
     session.add(batch)
     session.flush()
     trials = [
@@ -96,7 +97,7 @@ def get_batch(session: Session, *, batch_id: int) -> Batch:
     return batch
 
 
-def list_batches(session: Session, *, limit: int = 100, offset: int = 0) -> Sequence[Batch]:
+def list_batches(session: Session, *, limit: int | None = 100, offset: int = 0) -> Sequence[Batch]:
     return session.scalars(select(Batch).order_by(Batch.id.desc()).limit(limit).offset(offset)).all()
 
 
