@@ -20,14 +20,36 @@ export class ApiError extends Error {
   }
 }
 
+// The token lives in this tab's session storage: gone when the tab closes, never sent to another site.
+const TOKEN_KEY = "burrowlab.token";
+const unauthorizedListeners = [];
+
+export const getToken = () => sessionStorage.getItem(TOKEN_KEY);
+export function setToken(token) {
+  if (token) sessionStorage.setItem(TOKEN_KEY, token);
+  else sessionStorage.removeItem(TOKEN_KEY);
+}
+export const onUnauthorized = (listener) => unauthorizedListeners.push(listener);
+
+// Links, iframes, EventSource and WebSocket cannot send headers: the server accepts the token as a GET parameter.
+export function withToken(url) {
+  const token = getToken();
+  if (!token) return url;
+  return `${url}${url.includes("?") ? "&" : "?"}access_token=${encodeURIComponent(token)}`;
+}
+
 export async function api(path, { method = "GET", body } = {}) {
+  const headers = body === undefined ? {} : { "content-type": "application/json" };
+  const token = getToken();
+  if (token) headers.authorization = `Bearer ${token}`;
   const response = await fetch(path, {
     method,
-    headers: body === undefined ? {} : { "content-type": "application/json" },
+    headers,
     body: body === undefined ? undefined : JSON.stringify(body),
   });
   if (response.status === 204) return null;
   const data = await response.json().catch(() => null);
+  if (response.status === 401) for (const listener of unauthorizedListeners) listener(data && data.detail);
   if (!response.ok) throw new ApiError(response.status, data && data.detail);
   return data;
 }

@@ -1,5 +1,5 @@
 import "./style.css";
-import { api, el } from "./api.js";
+import { ApiError, api, el, getToken, onUnauthorized, setToken } from "./api.js";
 import { livePage } from "./pages/live.js";
 import { schedulePage } from "./pages/schedule.js";
 import { trialsPage } from "./pages/trials.js";
@@ -29,6 +29,12 @@ function route() {
   page.replaceChildren();
   const result = render(page, rest); // a page may return its cleanup; async pages return a promise
   cleanup = typeof result === "function" ? result : null;
+  if (result instanceof Promise) {
+    result.catch((error) => {
+      const why = error.status === 401 ? "Sign in with a token to see this page." : error.message;
+      page.append(el("p", { class: "error", testid: "page-error" }, why));
+    });
+  }
 }
 
 function navigation() {
@@ -45,12 +51,58 @@ function navigation() {
     const robot = await api(`/api/robot/${verb}`, { method: "POST" });
     estopState.textContent = robot.estop ? "e-stop latched" : "";
   }
-  nav.append(health, estopState, estop, clear);
-  api("/api/robot").then((robot) => (estopState.textContent = robot.estop ? "e-stop latched" : ""));
+  nav.append(health, estopState, estop, clear, account());
+  api("/api/robot")
+    .then((robot) => (estopState.textContent = robot.estop ? "e-stop latched" : ""))
+    .catch(() => {});
   api("/api/health")
     .then((h) => (health.textContent = `robot: ${h.robot} · v${h.version}`))
     .catch(() => (health.textContent = "API unreachable"));
 }
+
+// Who is signed in, or a box to paste a token into when the server asks for one (a 401 anywhere opens it).
+function account() {
+  const box = el("span", { class: "account" });
+  const input = el("input", { type: "password", placeholder: "token (burrowlab token create)", testid: "login-token", autocomplete: "off" });
+  const message = el("span", { class: "error", testid: "login-error" });
+  const form = el("form", { testid: "login", class: "login", novalidate: true, onsubmit: signIn }, input, el("button", { type: "submit" }, "sign in"), message);
+  const who = el("span", { class: "hint", style: "color:#cde", testid: "whoami" });
+  const signOut = el("button", { testid: "logout", onclick: () => { setToken(null); location.reload(); } }, "sign out");
+
+  async function signIn(event) {
+    event.preventDefault();
+    setToken(input.value.trim());
+    try {
+      await showWho();
+      route();
+    } catch (error) {
+      setToken(null);
+      message.textContent = error.message;
+    }
+  }
+  async function showWho() {
+    const me = await api("/api/auth/whoami");
+    if (!me.auth_enabled) return box.replaceChildren();
+    who.textContent = `${me.name} (${me.scope})`;
+    box.replaceChildren(who, signOut);
+  }
+  onUnauthorized((detail) => {
+    if (!getToken() || !box.contains(form)) {
+      message.textContent = detail || "";
+      box.replaceChildren(form);
+    }
+  });
+  showWho().catch(() => {});
+  return box;
+}
+
+// An API call that failed and that no page handled: a 401 has opened the sign-in box already; anything else is
+// shown on the page rather than lost in the console.
+window.addEventListener("unhandledrejection", (event) => {
+  if (!(event.reason instanceof ApiError)) return;
+  event.preventDefault();
+  if (event.reason.status !== 401) document.getElementById("page").prepend(el("p", { class: "error" }, event.reason.message));
+});
 
 navigation();
 window.addEventListener("hashchange", route);

@@ -8,24 +8,16 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 from pathlib import Path
-from urllib.parse import urlparse
 
 import httpx
 import pytest
 from playwright.sync_api import expect
 
 from tests.conftest import free_port, start_server, stop_server, wait_for
+from tests.e2e.conftest import NEEDS_BROWSER, shot
 
-CHROMIUM = Path(os.environ.get("BURROWLAB_CHROMIUM", "/usr/bin/chromium"))
-DIST = Path(__file__).resolve().parents[2] / "frontend" / "dist" / "index.html"
-ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
-
-pytestmark = [
-    pytest.mark.skipif(not CHROMIUM.exists(), reason=f"NOT RUN: no Chromium at {CHROMIUM} (apt-get install chromium)"),
-    pytest.mark.skipif(not DIST.exists(), reason="NOT RUN: the front end is not built (make frontend)"),
-]
+pytestmark = NEEDS_BROWSER
 
 
 @pytest.fixture(scope="module")
@@ -42,53 +34,9 @@ def server(tmp_path_factory):
         stop_server(process)
 
 
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    expect.set_options(timeout=30_000)
-    with sync_playwright() as playwright:
-        instance = playwright.chromium.launch(
-            executable_path=str(CHROMIUM),
-            args=[
-                "--no-sandbox",
-                "--use-angle=swiftshader",
-                "--enable-unsafe-swiftshader",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                "--no-first-run",
-            ],
-        )
-        yield instance
-        instance.close()
-
-
 @pytest.fixture
-def page(browser, server):
-    context = browser.new_context(accept_downloads=True, viewport={"width": 1400, "height": 900})
-    tab = context.new_page()
-    tab.console_errors = []
-    tab.foreign_requests = []
-    allowed = {f"127.0.0.1:{server['port']}", f"127.0.0.1:{server['viser_port']}"}
-    tab.on("console", lambda message: message.type == "error" and tab.console_errors.append(message.text))
-    tab.on("pageerror", lambda error: tab.console_errors.append(str(error)))
-
-    def check(request) -> None:
-        url = urlparse(request.url)
-        if url.scheme in ("http", "https", "ws", "wss") and url.netloc not in allowed:
-            tab.foreign_requests.append(request.url)
-
-    tab.on("request", check)
-    yield tab
-    context.close()
-    assert tab.foreign_requests == [], "requests left the machine"
-    assert tab.console_errors == [], "console errors"
-
-
-def shot(tab, name: str) -> None:
-    ARTIFACTS.mkdir(exist_ok=True)
-    tab.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
+def page(make_page, server):
+    return make_page(server)
 
 
 def test_schedule_watch_list_and_download(page, server):

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import asyncio
 from typing import Annotated
+from urllib.parse import urlencode
 
 import numpy as np
 from fastapi import APIRouter, Query, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from burrowlab.api_types import IdPath
-from burrowlab.auth.deps import AUTH_RESPONSES, READ, AuthError, authorize
+from burrowlab.auth.deps import AUTH_RESPONSES, READ, TOKEN_QUERY, AuthError, authorize
 from burrowlab.auth.models import Scope
 from burrowlab.deps import SessionDep
 from burrowlab.errors import Conflict, Unavailable
@@ -79,7 +80,12 @@ def trial_replay(trial_id: IdPath, request: Request, session: SessionDep) -> Res
     """viser's player, with its play bar, on the trial's recording."""
     trials.get_trial(session, trial_id=trial_id)
     if "playbackPath" not in request.query_params:
-        return RedirectResponse(f"{request.url.path}?playbackPath=/api/trials/{trial_id}/replay.viser")
+        recording = f"/api/trials/{trial_id}/replay.viser"
+        token = request.query_params.get(TOKEN_QUERY)
+        query = {"playbackPath": f"{recording}?{urlencode({TOKEN_QUERY: token})}" if token else recording}
+        if token:  # the player fetches the recording by URL: it needs the token there too
+            query[TOKEN_QUERY] = token
+        return RedirectResponse(f"{request.url.path}?{urlencode(query, safe='/')}")
     return HTMLResponse(viser_client_html())
 
 

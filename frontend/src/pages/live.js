@@ -1,4 +1,4 @@
-import { api, el, fmt } from "../api.js";
+import { api, el, fmt, withToken } from "../api.js";
 import { lineChart } from "../charts.js";
 
 const WINDOW_S = 60;
@@ -76,7 +76,7 @@ export function livePage(root) {
   let closed = false;
   function connect() {
     const query = session && lastSeq !== null ? `?session_id=${session}&since=${lastSeq}` : "";
-    socket = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/api/live${query}`);
+    socket = new WebSocket(withToken(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/api/live${query}`));
     socket.onmessage = (event) => {
       const message = JSON.parse(event.data);
       if (message.type === "schema") session = message.session_id;
@@ -90,8 +90,9 @@ export function livePage(root) {
       }
       redraw();
     };
-    socket.onclose = () => {
-      if (!closed) setTimeout(connect, 1000);
+    socket.onclose = (event) => {
+      if (event.code === 4401 || event.code === 4403) state.textContent = event.reason; // sign in, and it retries
+      if (!closed) setTimeout(connect, event.code >= 4400 ? 3000 : 1000);
     };
   }
   connect();

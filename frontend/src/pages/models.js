@@ -1,4 +1,4 @@
-import { api, el, fmt } from "../api.js";
+import { api, el, fmt, withToken } from "../api.js";
 import { lineChart } from "../charts.js";
 
 // Train the height model with a live loss curve (SSE), and browse the registry.
@@ -15,7 +15,7 @@ export function modelsPage(root) {
   function follow(jobId) {
     const curve = [[], [], []];
     if (source) source.close();
-    source = new EventSource(`/api/jobs/${jobId}/events`);
+    source = new EventSource(withToken(`/api/jobs/${jobId}/events`));
     source.addEventListener("progress", (event) => {
       const e = JSON.parse(event.data);
       bar.value = e.progress;

@@ -1,4 +1,4 @@
-import { api, el, fmt } from "../api.js";
+import { api, el, fmt, withToken } from "../api.js";
 import { lineChart } from "../charts.js";
 
 // Request a plan, watch it being made, see its angles and predicted height, execute it and compare.
@@ -22,7 +22,7 @@ export function plansPage(root, [planId]) {
     error.textContent = "";
     try {
       const accepted = await api("/api/plans", { method: "POST", body: { target_height_cm: Number(target.value), steps: Number(steps.value) } });
-      const source = new EventSource(`/api/jobs/${accepted.job_id}/events`);
+      const source = new EventSource(withToken(`/api/jobs/${accepted.job_id}/events`));
       source.addEventListener("progress", (e) => (bar.value = JSON.parse(e.data).progress));
       source.addEventListener("final", () => { source.close(); load(); });
       load();
@@ -47,7 +47,7 @@ async function planDetail(root, id) {
   root.append(
     el("h2", {}, `Plan ${id}`),
     el("p", {}, `${plan.status}, target ${plan.target_height_cm} cm, ${plan.steps} steps, model ${plan.model_id}, ${fmt(plan.seconds, 2)} s `,
-      el("a", { href: `/api/plans/${id}.csv`, download: `plan-${id}.csv` }, "CSV"), " ", plan.status === "ready" ? execute : ""),
+      el("a", { href: withToken(`/api/plans/${id}.csv`), download: `plan-${id}.csv` }, "CSV"), " ", plan.status === "ready" ? execute : ""),
     el("div", { class: "row" }, el("div", { class: "panel" }, anglesBox), el("div", { class: "panel" }, heightBox)),
     el("table", {}, el("thead", {}, el("tr", {}, ["trial", "status", "final measured", "final predicted", "error", "RMSE"].map((h) => el("th", {}, h)))),
       el("tbody", {}, plan.executions.map((e) => el("tr", {}, el("td", {}, el("a", { href: `#trials/${e.trial_id}` }, e.trial_id)), el("td", {}, e.status),

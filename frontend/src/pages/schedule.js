@@ -14,6 +14,9 @@ export async function schedulePage(root) {
   const seed = el("input", { id: "seed", name: "seed", type: "number", value: 0 });
   const rate = el("input", { id: "rate_hz", name: "rate_hz", type: "number", value: 2.53, step: "any" });
   const duration = el("input", { id: "duration_s", name: "duration_s", type: "number", value: 60, step: "any" });
+  const name = el("input", { id: "name", name: "name", type: "text", testid: "batch-name", maxlength: 200 });
+  const notes = el("textarea", { id: "notes", name: "notes", rows: 2, cols: 40, testid: "batch-notes" });
+  const text = (input) => (input.value.trim() === "" ? null : input.value);
   const status = el("p", { class: "hint" });
   const formError = el("p", { class: "error" });
 
@@ -52,10 +55,12 @@ export async function schedulePage(root) {
         event.preventDefault();
         const values = {};
         for (const input of params.querySelectorAll("input[data-param]")) values[input.name] = number(input);
-        submit({ strategy: select.value, count: number(count), seed: number(seed), rate_hz: number(rate), duration_s: number(duration), params: values });
+        submit({ strategy: select.value, name: text(name), notes: text(notes), count: number(count), seed: number(seed), rate_hz: number(rate), duration_s: number(duration), params: values });
       },
     },
     field("strategy", select),
+    field("name", name, "a label for people"),
+    field("notes", notes),
     field("count", count),
     field("seed", seed, "trial i gets seed + i"),
     field("rate_hz", rate, "samples per second"),
@@ -63,7 +68,7 @@ export async function schedulePage(root) {
     params,
     formError,
     el("button", { type: "submit", testid: "submit-batch" }, "Queue batch"),
-    el("button", { type: "button", onclick: () => submit({ preset: "paper", seed: number(seed) }) }, "Queue the paper's 270-trial campaign"),
+    el("button", { type: "button", onclick: () => submit({ preset: "paper", name: text(name), notes: text(notes), seed: number(seed) }) }, "Queue the paper's 270-trial campaign"),
   );
   root.append(el("h2", {}, "Schedule"), el("div", { class: "panel" }, form, status));
   renderParams();
