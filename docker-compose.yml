@@ -1,6 +1,7 @@
 # BurrowLab at scale: the API, a Dask scheduler, N Dask workers and PostgreSQL.
 #   docker compose up --build --scale worker=4
-# The API is published on loopback only: it has no access control of its own yet.
+# The API binds 0.0.0.0 inside its container, so it requires tokens (BURROWLAB_AUTH=on). Create the first one:
+#   docker compose run --rm api burrowlab token create --scope admin --name you
 services:
   db:
     image: postgres:16
@@ -19,6 +20,9 @@ services:
     build: .
     image: burrowlab:latest
     command: ["dask", "scheduler", "--host", "0.0.0.0", "--port", "8786", "--no-dashboard"]
+    environment:
+      # A task whose worker dies is not run again behind the API's back (see docs/reliability.md).
+      DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES: "0"
 
   worker:
     image: burrowlab:latest
@@ -37,10 +41,11 @@ services:
       BURROWLAB_DATABASE_URL: postgresql+psycopg://burrowlab:burrowlab@db:5432/burrowlab
       BURROWLAB_DASK_SCHEDULER: tcp://scheduler:8786
       BURROWLAB_DATA_DIR: /data
+      BURROWLAB_AUTH: "on"
     volumes:
       - data:/data
     ports:
-      - "127.0.0.1:8000:8000"
+      - "8000:8000"
     depends_on:
       db:
         condition: service_healthy

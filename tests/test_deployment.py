@@ -21,7 +21,8 @@ def test_compose_describes_api_scheduler_workers_and_postgres():
     env = api["environment"]
     assert env["BURROWLAB_DASK_SCHEDULER"] == "tcp://scheduler:8786"
     assert env["BURROWLAB_DATABASE_URL"].startswith("postgresql+psycopg://")
-    assert all(port.startswith("127.0.0.1:") for port in api["ports"])  # no auth yet: loopback only
+    assert api["environment"]["BURROWLAB_AUTH"] == "on"  # published beyond loopback, so tokens are required
+    assert services["scheduler"]["environment"]["DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES"] == "0"
     for name in env:
         assert name.removeprefix("BURROWLAB_").lower() in Settings.model_fields, name
 

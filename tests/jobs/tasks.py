@@ -30,3 +30,17 @@ def stubborn(context, payload):
     context.report(0.1, step="stuck")
     time.sleep(payload)
     return "finished anyway"
+
+
+def dies_on_first_attempt(context, payload):
+    """Says which process it runs in, then works for ``payload`` seconds on its first attempt (long enough for the
+    test to kill that worker) and returns at once on any later one."""
+    import os
+
+    context.report(0.1, step=f"pid {os.getpid()}")
+    if context.address.attempt == 1:
+        deadline = time.monotonic() + payload
+        while time.monotonic() < deadline:
+            context.raise_if_cancelled()
+            time.sleep(0.05)
+    return {"attempt": context.address.attempt}

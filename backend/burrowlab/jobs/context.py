@@ -18,12 +18,21 @@ class JobCancelled(Exception):
     """Raised inside a task when its job was cancelled; the job ends ``cancelled``."""
 
 
+class WorkerLost(Exception):
+    """This attempt already started once, on a worker that died, and the scheduler sent it again.
+
+    Dask would quietly run a task again when its worker dies; a job runs each attempt at most once instead, and
+    the engine decides whether a new attempt is wanted.
+    """
+
+
 @dataclass(frozen=True)
 class JobAddress:
     job_id: int
     attempt: int
     topic: str
     cancel_event: str
+    started_event: str
 
 
 class JobContext:
@@ -61,7 +70,13 @@ class JobContext:
 
 
 def run_job(address: JobAddress, task, payload: Any) -> Any:  # type: ignore[no-untyped-def]
-    """The function Dask runs: announce the start, then hand the task its context."""
+    """The function Dask runs: claim the attempt, announce the start, then hand the task its context."""
+    from distributed import Event
+
+    claimed = Event(address.started_event)
+    if claimed.is_set():
+        raise WorkerLost(f"job {address.job_id} attempt {address.attempt} was cut off: the worker running it died")
+    claimed.set()
     context = JobContext(address)
     context.started()
     context.raise_if_cancelled()

@@ -22,11 +22,13 @@ from typing import Any
 from sqlalchemy.orm import sessionmaker
 
 from burrowlab.jobs import service as jobs
-from burrowlab.jobs.context import JobAddress, JobCancelled, run_job
+from burrowlab.jobs.context import JobAddress, JobCancelled, WorkerLost, run_job
 from burrowlab.jobs.kinds import JobKind
 from burrowlab.jobs.models import JOB_FINISHED, Job, JobStatus
 
 log = logging.getLogger(__name__)
+
+MAX_ATTEMPTS_AFTER_WORKER_LOSS = 2  # a transient job is run at most twice when workers die under it
 
 
 @dataclass
@@ -72,7 +74,11 @@ class JobEngine:
         import dask
         from distributed import Client, LocalCluster
 
-        dask.config.set({"distributed.worker.multiprocessing-method": "spawn"})
+        # An embedded scheduler never runs a task again when its worker dies (Dask's default is 3 times): the
+        # job fails or is retried by its own rule. run_job's claim does the same on any other cluster.
+        dask.config.set(
+            {"distributed.worker.multiprocessing-method": "spawn", "distributed.scheduler.allowed-failures": 0}
+        )
         if self.scheduler_address:
             try:
                 self.client = Client(self.scheduler_address, timeout=f"{self._connect_timeout_s}s")
@@ -142,7 +148,7 @@ class JobEngine:
                     jobs.mark_submitted(session, job, engine_key=key)
                     kind = self._kind(job)
                     payload = kind.prepare(session, job)
-                    address = JobAddress(job.id, job.attempts, self.topic, f"{key}-cancel")
+                    address = JobAddress(job.id, job.attempts, self.topic, f"{key}-cancel", f"{key}-started")
             except Exception as error:
                 log.exception("job %d could not be prepared", job_id)
                 self._fail(job_id, f"could not start: {type(error).__name__}: {error}")
@@ -176,6 +182,16 @@ class JobEngine:
             Event(name, client=self.client).set()
         except Exception:
             log.exception("could not raise the cancel flag %s", name)
+
+    def _forget_flags(self, key: str) -> None:
+        """The attempt is over: drop its claim and cancel flag from the scheduler (clearing an Event deletes it)."""
+        from distributed import Event
+
+        for name in (f"{key}-started", f"{key}-cancel"):
+            try:
+                Event(name, client=self.client).clear()
+            except Exception:
+                log.debug("could not clear %s", name, exc_info=True)
 
     def _force_cancel(self, job_id: int, attempt: int) -> None:
         with self._lock:
@@ -223,6 +239,8 @@ class JobEngine:
             running = self._running.get(job_id)
             if running is not None and running.attempt == attempt:
                 del self._running[job_id]
+        if running is not None and running.attempt == attempt:
+            self._forget_flags(running.key)
         result: Any = None
         error_text: str | None = None
         try:
@@ -232,6 +250,9 @@ class JobEngine:
                 error = future.exception()
                 if isinstance(error, JobCancelled):
                     result_status, error_text = JobStatus.cancelled, "cancelled"
+                elif _is_worker_loss(error):
+                    self._on_worker_lost(job_id, attempt, f"the worker running it died ({type(error).__name__})")
+                    return
                 else:
                     result_status, error_text = JobStatus.failed, f"{type(error).__name__}: {error}"
             else:
@@ -244,6 +265,24 @@ class JobEngine:
             # Storing the result failed (a full disk, say): nothing of it was committed; the job fails.
             log.exception("job %d: storing its result failed", job_id)
             self._fail(job_id, f"storing the result failed: {type(error).__name__}: {error}")
+
+    def _on_worker_lost(self, job_id: int, attempt: int, error_text: str) -> None:
+        with self._sessions.begin() as session:
+            job = session.get(Job, job_id)
+            if job is None or job.attempts != attempt or job.status in JOB_FINISHED:
+                return
+            kind = self._kind(job)
+            retry = kind.retry_on_worker_loss and not job.cancel_requested
+            retry = retry and job.attempts < MAX_ATTEMPTS_AFTER_WORKER_LOSS
+            if retry:
+                log.warning("job %d: %s; running it again (attempt %d)", job_id, error_text, job.attempts + 1)
+                jobs.requeue(session, job, why=f"{error_text}; running it again")
+            else:
+                log.warning("job %d: %s; it fails", job_id, error_text)
+                jobs.finish(session, job, status=JobStatus.failed, error=error_text)
+                kind.on_failure(session, job, JobStatus.failed)
+        if retry:
+            self.submit(job_id)
 
     def _finish(self, job_id: int, attempt: int, status: JobStatus, result: Any, error_text: str | None) -> None:
         # No savepoints here: in SQLite's WAL mode a transaction that reads before it writes cannot wait for the
@@ -267,3 +306,9 @@ class JobEngine:
             job = session.get(Job, job_id)
             if job is not None and jobs.finish(session, job, status=JobStatus.failed, error=error):
                 self._kind(job).on_failure(session, job, JobStatus.failed)
+
+
+def _is_worker_loss(error: BaseException | None) -> bool:
+    from distributed.scheduler import KilledWorker
+
+    return isinstance(error, KilledWorker | WorkerLost)

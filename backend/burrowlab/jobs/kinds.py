@@ -23,3 +23,6 @@ class JobKind:
     on_success: Callable[[Session, Job, Any], None]
     # API side, when the job ended any other way (failed, cancelled, interrupted).
     on_failure: Callable[[Session, Job, JobStatus], None] = lambda _session, _job, _status: None
+    # Transient: when the worker running it dies, run it once more (a pure, short computation, e.g. a plan).
+    # Otherwise the job fails, saying so: a worker that died once (out of memory, say) would likely die again.
+    retry_on_worker_loss: bool = False

@@ -139,9 +139,10 @@ def queued_jobs(session: Session) -> Sequence[Job]:
     return session.scalars(select(Job).where(Job.status == JobStatus.queued).order_by(Job.id)).all()
 
 
-def requeue(session: Session, job: Job) -> None:
-    """A job cut off by a restart whose params allow it goes back to the queue."""
+def requeue(session: Session, job: Job, *, why: str = "resubmitted after restart") -> None:
+    """A job cut off by a restart (whose params allow it) or by a dying worker goes back to the queue."""
     job.status = JobStatus.queued
     job.finished_at = None
-    job.step = f"resubmitted after restart (attempt {job.attempts + 1})"
+    job.error = None
+    job.step = f"{why} (attempt {job.attempts + 1})"
     add_event(session, job)

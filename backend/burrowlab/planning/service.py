@@ -185,4 +185,12 @@ def make_plan_kind(*, torch_threads: int) -> JobKind:
             record.finished_at = utcnow()
         session.flush()
 
-    return JobKind(name=PLAN_KIND, task=plan_task, prepare=prepare, on_success=on_success, on_failure=on_failure)
+    # A plan is a pure computation of seconds: if its worker dies, running it again is safe and cheap.
+    return JobKind(
+        name=PLAN_KIND,
+        task=plan_task,
+        prepare=prepare,
+        on_success=on_success,
+        on_failure=on_failure,
+        retry_on_worker_loss=True,
+    )
