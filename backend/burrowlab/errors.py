@@ -11,9 +11,37 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel
 from sqlalchemy.exc import OperationalError
 
 log = logging.getLogger(__name__)
+
+
+class ErrorBody(BaseModel):
+    """Every error answer: a message, or (422) a list of problems, each naming its field in ``loc``."""
+
+    detail: str | list[dict[str, Any]]
+
+
+RESPONSE_DESCRIPTIONS = {
+    401: "no valid token",
+    403: "the token's scope does not allow this",
+    404: "no such object",
+    409: "not possible in the object's or the robot's current state",
+    503: "storage (or the 3D view) is unavailable; nothing was stored",
+}
+
+
+def documented(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` for these error codes, with the error body's schema. Errors are JSON also on routes
+    that answer HTML or CSV, so the JSON content is named explicitly (FastAPI would use the route's type)."""
+    json_body = {"application/json": {"schema": {"$ref": "#/components/schemas/ErrorBody"}}}
+    return {
+        code: {"description": RESPONSE_DESCRIPTIONS[code], "model": ErrorBody, "content": json_body} for code in codes
+    }
+
+
+API_RESPONSES = documented(401, 403, 503)  # what any API route can answer besides its own
 
 
 class DomainError(Exception):

@@ -8,12 +8,13 @@ from fastapi import APIRouter, Request
 
 from burrowlab.api_types import IdPath
 from burrowlab.auth import service as tokens
-from burrowlab.auth.deps import ADMIN, AUTH_RESPONSES, Principal, require
+from burrowlab.auth.deps import ADMIN, Principal, require
 from burrowlab.auth.models import Scope
 from burrowlab.auth.schemas import TokenCreate, TokenCreated, TokenRead, WhoAmI
 from burrowlab.deps import SessionDep
+from burrowlab.errors import API_RESPONSES, documented
 
-router = APIRouter(tags=["auth"], responses=AUTH_RESPONSES)
+router = APIRouter(tags=["auth"], responses=API_RESPONSES)
 
 
 @router.get("/api/auth/whoami", response_model=WhoAmI)
@@ -39,7 +40,7 @@ def create_token(request: TokenCreate, session: SessionDep) -> TokenCreated:
     return TokenCreated(**TokenRead.model_validate(row).model_dump(), token=secret)
 
 
-@router.delete("/api/tokens/{token_id}", response_model=TokenRead, dependencies=[ADMIN], responses={404: {}})
+@router.delete("/api/tokens/{token_id}", response_model=TokenRead, dependencies=[ADMIN], responses=documented(404))
 def revoke_token(token_id: IdPath, session: SessionDep) -> TokenRead:
     """Revoke a token: it stops working at once (the row stays, for the record)."""
     return TokenRead.model_validate(tokens.revoke_token(session, token_id=token_id))

@@ -2,12 +2,13 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from burrowlab.auth.deps import ADMIN, AUTH_RESPONSES, READ
+from burrowlab.auth.deps import ADMIN, READ
 from burrowlab.calibrations import service as calibrations
 from burrowlab.calibrations.schemas import CalibrationCreate, CalibrationRead
 from burrowlab.deps import SessionDep
+from burrowlab.errors import API_RESPONSES
 
-router = APIRouter(prefix="/api/calibrations", tags=["calibrations"], dependencies=[READ], responses=AUTH_RESPONSES)
+router = APIRouter(prefix="/api/calibrations", tags=["calibrations"], dependencies=[READ], responses=API_RESPONSES)
 
 
 @router.get("", response_model=list[CalibrationRead])

@@ -6,7 +6,10 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from burrowlab.timeutil import UtcDateTime
 
-PositiveFinite = Annotated[float, Field(gt=0.0)]
+# Physical bounds keep every fit finite: a magnetometer reads well under 1 T, the bed is 61 cm deep.
+FieldNorm = Annotated[float, Field(gt=1e-3, le=1e6, description="||B|| in µT")]
+Height = Annotated[float, Field(gt=0.0, le=1000.0, description="H in cm")]
+K = Annotated[float, Field(gt=0.0, le=1e9, description="H = k / ||B||, cm·µT")]
 
 
 class CalibrationCreate(BaseModel):
@@ -15,8 +18,8 @@ class CalibrationCreate(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     name: str = Field(min_length=1, max_length=200)
-    k: PositiveFinite | None = Field(None, description="H = k / ||B||, cm·µT")
-    points: list[tuple[PositiveFinite, PositiveFinite]] | None = Field(
+    k: K | None = None
+    points: list[tuple[FieldNorm, Height]] | None = Field(
         None, min_length=2, max_length=100_000, description="[[field_norm_ut, height_cm], ...]"
     )
     activate: bool = Field(True, description="use it for the trials that run from now on")

@@ -8,7 +8,7 @@ from sqlalchemy.orm import Session
 
 from burrowlab.calibrations.models import Calibration
 from burrowlab.calibrations.schemas import CalibrationCreate
-from burrowlab.errors import Conflict
+from burrowlab.errors import Conflict, Invalid
 from burrowlab.robot.sensing import fit_k
 
 
@@ -25,6 +25,8 @@ def create_calibration(session: Session, *, request: CalibrationCreate) -> Calib
     if request.points is not None:
         points = np.asarray(request.points, dtype=float)
         fit = fit_k(points[:, 0], points[:, 1])
+        if not (np.isfinite(fit.k) and fit.k > 0 and np.isfinite(fit.rmse_cm)):
+            raise Invalid("these points give no finite, positive k", loc=("body", "points"))
         calibration = Calibration(
             name=request.name, k=fit.k, rmse_cm=fit.rmse_cm, n_points=fit.n_points, points=points.tolist()
         )

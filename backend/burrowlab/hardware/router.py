@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from burrowlab.auth.deps import ADMIN, AUTH_RESPONSES, OPERATE, READ
+from burrowlab.auth.deps import ADMIN, OPERATE, READ
 from burrowlab.deps import RunnerDep
-from burrowlab.errors import Conflict
+from burrowlab.errors import API_RESPONSES, Conflict, documented
 
-router = APIRouter(prefix="/api/robot", tags=["robot"], dependencies=[READ], responses=AUTH_RESPONSES)
+router = APIRouter(prefix="/api/robot", tags=["robot"], dependencies=[READ], responses=API_RESPONSES)
 
 
 def _describe(runner: RunnerDep) -> dict:
@@ -46,7 +46,7 @@ def clear_emergency_stop(runner: RunnerDep) -> dict:
     return _describe(runner)
 
 
-@router.post("/reboot", dependencies=[ADMIN])
+@router.post("/reboot", dependencies=[ADMIN], responses=documented(409))
 def reboot(runner: RunnerDep) -> dict:
     """Reboot every servo and apply the settings again, clearing a latched hardware alert. 409 while a trial runs."""
     if runner.state()[1] is not None:

@@ -10,13 +10,14 @@ from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from burrowlab.api_types import IdPath, Limit, Offset
-from burrowlab.auth.deps import AUTH_RESPONSES, OPERATE, READ
+from burrowlab.auth.deps import OPERATE, READ
 from burrowlab.deps import EngineDep, SessionDep
+from burrowlab.errors import API_RESPONSES, documented
 from burrowlab.jobs import service as jobs
 from burrowlab.jobs.models import JOB_FINISHED, JobStatus
 from burrowlab.jobs.schemas import JobEventRead, JobRead
 
-router = APIRouter(prefix="/api/jobs", tags=["jobs"], dependencies=[READ], responses=AUTH_RESPONSES)
+router = APIRouter(prefix="/api/jobs", tags=["jobs"], dependencies=[READ], responses=API_RESPONSES)
 
 EVENT_POLL_S = 0.2
 KEEPALIVE_S = 15.0
@@ -35,12 +36,12 @@ def list_jobs(
     ]
 
 
-@router.get("/{job_id}", response_model=JobRead)
+@router.get("/{job_id}", response_model=JobRead, responses=documented(404))
 def get_job(job_id: IdPath, session: SessionDep) -> JobRead:
     return JobRead.model_validate(jobs.get_job(session, job_id=job_id))
 
 
-@router.post("/{job_id}/cancel", response_model=JobRead, dependencies=[OPERATE])
+@router.post("/{job_id}/cancel", response_model=JobRead, dependencies=[OPERATE], responses=documented(404, 409))
 def cancel_job(job_id: IdPath, session: SessionDep, engine: EngineDep) -> JobRead:
     """Cancel a job: at once if it has not started; a running task stops at its next check (forced after a grace
     period). 409 if the job has already finished."""
@@ -55,7 +56,7 @@ def _sse(event: str, data: dict, event_id: int | None = None) -> str:
     return f"{head}event: {event}\ndata: {json.dumps(data)}\n\n"
 
 
-@router.get("/{job_id}/events", response_class=StreamingResponse)
+@router.get("/{job_id}/events", response_class=StreamingResponse, responses=documented(404))
 async def job_events(
     job_id: IdPath,
     request: Request,

@@ -15,17 +15,17 @@ from fastapi import APIRouter, Query, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from burrowlab.api_types import IdPath
-from burrowlab.auth.deps import AUTH_RESPONSES, READ, TOKEN_QUERY, AuthError, authorize
+from burrowlab.auth.deps import READ, TOKEN_QUERY, AuthError, authorize
 from burrowlab.auth.models import Scope
 from burrowlab.deps import SessionDep
-from burrowlab.errors import Conflict, Unavailable
+from burrowlab.errors import API_RESPONSES, Conflict, Unavailable, documented
 from burrowlab.live.bus import LiveBus
 from burrowlab.live.scene import ReplayRecorder, viser_client_html
 from burrowlab.robot.body import MOTOR_NAMES
 from burrowlab.trials import service as trials
 from burrowlab.trials.columns import HEIGHT_COLUMNS, POS_COLUMNS
 
-router = APIRouter(tags=["live"], dependencies=[READ], responses=AUTH_RESPONSES)
+router = APIRouter(tags=["live"], dependencies=[READ], responses=API_RESPONSES)
 socket_router = APIRouter(tags=["live"])  # HTTP dependencies do not apply to a WebSocket: it checks its token itself
 
 BATCH_INTERVAL_S = 0.1
@@ -62,7 +62,9 @@ def _recorder(request: Request) -> ReplayRecorder:
     return state.replays
 
 
-@router.get("/api/trials/{trial_id}/replay.viser", response_class=Response, tags=["trials"])
+@router.get(
+    "/api/trials/{trial_id}/replay.viser", response_class=Response, tags=["trials"], responses=documented(404, 409)
+)
 def trial_recording(trial_id: IdPath, request: Request, session: SessionDep) -> Response:
     """The trial as a viser recording: the body posed from each measured sample, at the trial's rate."""
     trial = trials.get_trial(session, trial_id=trial_id)
@@ -75,7 +77,9 @@ def trial_recording(trial_id: IdPath, request: Request, session: SessionDep) -> 
     return Response(blob, media_type="application/octet-stream")
 
 
-@router.get("/api/trials/{trial_id}/replay.html", response_class=HTMLResponse, tags=["trials"])
+@router.get(
+    "/api/trials/{trial_id}/replay.html", response_class=HTMLResponse, tags=["trials"], responses=documented(404)
+)
 def trial_replay(trial_id: IdPath, request: Request, session: SessionDep) -> Response:
     """viser's player, with its play bar, on the trial's recording."""
     trials.get_trial(session, trial_id=trial_id)

@@ -7,8 +7,9 @@ from fastapi import APIRouter, BackgroundTasks
 from fastapi.responses import Response
 
 from burrowlab.api_types import IdPath, Limit, Offset
-from burrowlab.auth.deps import AUTH_RESPONSES, OPERATE, READ
+from burrowlab.auth.deps import OPERATE, READ
 from burrowlab.deps import EngineDep, LoopDriverDep, RunnerDep, SessionDep
+from burrowlab.errors import API_RESPONSES, documented
 from burrowlab.planning import loops
 from burrowlab.planning import service as plans
 from burrowlab.planning.schemas import (
@@ -26,8 +27,8 @@ from burrowlab.planning.schemas import (
 from burrowlab.robot.body import MOTOR_NAMES
 from burrowlab.trials import service as trials
 
-router = APIRouter(prefix="/api/plans", tags=["plans"], dependencies=[READ], responses=AUTH_RESPONSES)
-loops_router = APIRouter(prefix="/api/loops", tags=["loops"], dependencies=[READ], responses=AUTH_RESPONSES)
+router = APIRouter(prefix="/api/plans", tags=["plans"], dependencies=[READ], responses=API_RESPONSES)
+loops_router = APIRouter(prefix="/api/loops", tags=["loops"], dependencies=[READ], responses=API_RESPONSES)
 
 
 @router.post("", status_code=202, response_model=PlanAccepted, dependencies=[OPERATE])
@@ -55,7 +56,7 @@ def list_plans(session: SessionDep, limit: Limit = 100, offset: Offset = 0) -> l
     return [PlanRead.model_validate(p) for p in plans.list_plans(session, limit=limit, offset=offset)]
 
 
-@router.get("/{plan_id}.csv", response_class=Response)
+@router.get("/{plan_id}.csv", response_class=Response, responses=documented(404))
 def plan_csv(plan_id: IdPath, session: SessionDep) -> Response:
     """One row per step: the ten joint angles (degrees) and the predicted middle height."""
     record = plans.get_plan(session, plan_id=plan_id)
@@ -70,7 +71,7 @@ def plan_csv(plan_id: IdPath, session: SessionDep) -> Response:
     return Response(out.getvalue(), media_type="text/csv", headers=headers)
 
 
-@router.get("/{plan_id}", response_model=PlanDetail)
+@router.get("/{plan_id}", response_model=PlanDetail, responses=documented(404))
 def get_plan(plan_id: IdPath, session: SessionDep) -> PlanDetail:
     """The plan, and for each execution its measured middle height against the prediction."""
     record = plans.get_plan(session, plan_id=plan_id)
@@ -79,7 +80,13 @@ def get_plan(plan_id: IdPath, session: SessionDep) -> PlanDetail:
     return detail
 
 
-@router.post("/{plan_id}/execute", status_code=201, response_model=ExecuteAccepted, dependencies=[OPERATE])
+@router.post(
+    "/{plan_id}/execute",
+    status_code=201,
+    response_model=ExecuteAccepted,
+    dependencies=[OPERATE],
+    responses=documented(404, 409),
+)
 def execute_plan(
     plan_id: IdPath,
     session: SessionDep,
@@ -111,12 +118,12 @@ def list_loops(session: SessionDep) -> list[LoopRead]:
     return [LoopRead.model_validate(loop) for loop in loops.list_loops(session)]
 
 
-@loops_router.get("/{loop_id}", response_model=LoopRead)
+@loops_router.get("/{loop_id}", response_model=LoopRead, responses=documented(404))
 def get_loop(loop_id: IdPath, session: SessionDep) -> LoopRead:
     return LoopRead.model_validate(loops.get_loop(session, loop_id=loop_id))
 
 
-@loops_router.post("/{loop_id}/cancel", response_model=LoopRead, dependencies=[OPERATE])
+@loops_router.post("/{loop_id}/cancel", response_model=LoopRead, dependencies=[OPERATE], responses=documented(404, 409))
 def cancel_loop(loop_id: IdPath, session: SessionDep) -> LoopRead:
     """Stop advancing the loop; 409 if it has ended."""
     return LoopRead.model_validate(loops.cancel_loop(session, loop_id=loop_id))

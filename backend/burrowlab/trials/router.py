@@ -6,9 +6,9 @@ from fastapi import APIRouter, BackgroundTasks, Body, Query
 from fastapi.responses import Response, StreamingResponse
 
 from burrowlab.api_types import MAX_DB_INT, IdPath, IdQuery, Limit, Offset
-from burrowlab.auth.deps import AUTH_RESPONSES, OPERATE, READ
+from burrowlab.auth.deps import OPERATE, READ
 from burrowlab.deps import RunnerDep, SessionDep, SessionmakerDep
-from burrowlab.errors import Invalid
+from burrowlab.errors import API_RESPONSES, Invalid, documented
 from burrowlab.robot.gaits import PARAMS_MODELS, TrialStrategy
 from burrowlab.trials import export, results
 from burrowlab.trials import service as trials
@@ -27,7 +27,7 @@ from burrowlab.trials.schemas import (
     TrialRead,
 )
 
-router = APIRouter(prefix="/api", dependencies=[READ], responses=AUTH_RESPONSES)
+router = APIRouter(prefix="/api", dependencies=[READ], responses=API_RESPONSES)
 
 MAX_IDS_IN_FILTER = 10_000
 
@@ -81,12 +81,18 @@ def batches_csv(session: SessionDep) -> Response:
     return Response(export.batches_csv(batches), media_type="text/csv", headers=headers)
 
 
-@router.get("/batches/{batch_id}", response_model=BatchRead, tags=["batches"])
+@router.get("/batches/{batch_id}", response_model=BatchRead, tags=["batches"], responses=documented(404))
 def get_batch(batch_id: IdPath, session: SessionDep) -> BatchRead:
     return _batch_read(session, trials.get_batch(session, batch_id=batch_id))
 
 
-@router.post("/batches/{batch_id}/cancel", response_model=BatchCancelled, tags=["batches"], dependencies=[OPERATE])
+@router.post(
+    "/batches/{batch_id}/cancel",
+    response_model=BatchCancelled,
+    tags=["batches"],
+    dependencies=[OPERATE],
+    responses=documented(404),
+)
 def cancel_batch(batch_id: IdPath, session: SessionDep) -> BatchCancelled:
     """Drop the batch's queued trials (they are kept, marked aborted); a running trial is left to finish."""
     dropped = trials.cancel_batch(session, batch_id=batch_id)
@@ -109,12 +115,12 @@ def list_trials(
     return TrialPage(items=[TrialRead.model_validate(t) for t in items], total=total, limit=limit, offset=offset)
 
 
-@router.get("/trials/{trial_id}", response_model=TrialRead, tags=["trials"])
+@router.get("/trials/{trial_id}", response_model=TrialRead, tags=["trials"], responses=documented(404))
 def get_trial(trial_id: IdPath, session: SessionDep) -> TrialRead:
     return TrialRead.model_validate(trials.get_trial(session, trial_id=trial_id))
 
 
-@router.get("/trials/{trial_id}/samples", response_model=SamplesRead, tags=["trials"])
+@router.get("/trials/{trial_id}/samples", response_model=SamplesRead, tags=["trials"], responses=documented(404))
 def get_samples(
     trial_id: IdPath,
     session: SessionDep,
@@ -137,7 +143,9 @@ def _csv_response(sessions, query, filename: str) -> StreamingResponse:
     )
 
 
-@router.get("/trials/{trial_id}/samples.csv", tags=["trials"], response_class=StreamingResponse)
+@router.get(
+    "/trials/{trial_id}/samples.csv", tags=["trials"], response_class=StreamingResponse, responses=documented(404)
+)
 def trial_csv(trial_id: IdPath, session: SessionDep, sessions: SessionmakerDep) -> StreamingResponse:
     trials.get_trial(session, trial_id=trial_id)
     return _csv_response(sessions, export.samples_query(trial_ids=[trial_id]), f"trial-{trial_id}.csv")
@@ -160,7 +168,7 @@ def _parse_ids(values: list[str] | None) -> list[int] | None:
     return ids
 
 
-@router.get("/datasets/samples.csv", tags=["datasets"], response_class=StreamingResponse)
+@router.get("/datasets/samples.csv", tags=["datasets"], response_class=StreamingResponse, responses=documented(404))
 def dataset_csv(
     sessions: SessionmakerDep,
     session: SessionDep,
@@ -214,13 +222,17 @@ def pause_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
     return get_queue(session, runner)
 
 
-@router.post("/queue/resume", response_model=QueueRead, tags=["queue"], dependencies=[OPERATE])
+@router.post(
+    "/queue/resume", response_model=QueueRead, tags=["queue"], dependencies=[OPERATE], responses=documented(409)
+)
 def resume_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
     runner.resume()
     return get_queue(session, runner)
 
 
-@router.post("/queue/abort", response_model=AbortResult, tags=["queue"], dependencies=[OPERATE])
+@router.post(
+    "/queue/abort", response_model=AbortResult, tags=["queue"], dependencies=[OPERATE], responses=documented(409)
+)
 def abort_trial(runner: RunnerDep) -> AbortResult:
     """End the running trial now (its samples are kept, status aborted); 409 when none is running."""
     return AbortResult(aborted_trial_id=runner.abort())
