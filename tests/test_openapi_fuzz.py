@@ -24,7 +24,7 @@ from schemathesis import checks
 
 from tests.conftest import wait_for
 
-EXAMPLES_PER_OPERATION = int(os.environ.get("BURROWLAB_FUZZ_EXAMPLES", "12"))
+EXAMPLES_PER_OPERATION = int(os.environ.get("BURROWLAB_FUZZ_EXAMPLES", "20"))
 
 
 class FuzzedApp:

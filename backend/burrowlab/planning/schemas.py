@@ -4,6 +4,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from burrowlab.api_types import MAX_DB_INT
 from burrowlab.planning.models import LoopPhase, LoopStatus, PlanStatus
 from burrowlab.timeutil import UtcDateTime
 
@@ -15,7 +16,7 @@ class PlanCreate(BaseModel):
 
     target_height_cm: float = Field(15.0, gt=0.0, lt=BED_DEPTH_CM, description="middle-sensor height to reach")
     steps: int = Field(130, ge=1, le=1000)
-    model_id: int | None = Field(None, ge=1, description='default: the model with the alias "champion"')
+    model_id: int | None = Field(None, ge=1, le=MAX_DB_INT, description='default: the model with the alias "champion"')
     perturb_scale: float = Field(
         20.0, ge=0.0, le=360.0, description="servo degrees; start = previous + U(-.5, .5)·this"
     )
@@ -101,7 +102,9 @@ class LoopCreate(BaseModel):
     steps: int = Field(130, ge=1, le=1000)
     seed: int = Field(0, ge=0, le=2**32 - 1)
     epochs: int = Field(100, ge=1, le=10_000, description="for each retraining")
-    model_id: int | None = Field(None, ge=1, description='model of the first round; default: alias "champion"')
+    model_id: int | None = Field(
+        None, ge=1, le=MAX_DB_INT, description='model of the first round; default: alias "champion"'
+    )
 
 
 class LoopRead(BaseModel):

@@ -56,7 +56,7 @@ class EpsilonGreedyParams(GaitParams):
 class PlanParams(GaitParams):
     """Play a planned sequence back: row k is sample k's command (joint degrees); the last row is held after it."""
 
-    plan_id: int = Field(ge=1)
+    plan_id: int = Field(ge=1, le=2**63 - 1)
     positions_deg: list[Annotated[list[float], Field(min_length=10, max_length=10)]] = Field(min_length=1)
 
 

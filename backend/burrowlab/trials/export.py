@@ -41,7 +41,8 @@ def spreadsheet_safe(text: str | None) -> str:
 def batches_csv(batches: Sequence[Batch]) -> str:
     """The batches with their names and notes. Only the people-written cells are escaped: numbers stay numbers."""
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
+    # CRLF rows (RFC 4180): the writer then quotes any cell holding a \r or \n, which notes may well contain.
+    writer = csv.writer(buffer, lineterminator="\r\n")
     writer.writerow(BATCH_CSV_COLUMNS)
     for b in batches:
         writer.writerow(
