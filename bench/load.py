@@ -15,6 +15,7 @@ against its target and against the baseline (must hold within 2 %).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import random
 import signal
@@ -69,10 +70,8 @@ def stop(server: subprocess.Popen) -> None:
     try:
         server.wait(60)
     finally:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(server.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
 
 
 def wait(predicate, timeout_s: float = 600.0) -> None:
@@ -167,8 +166,8 @@ async def reader(base: str, headers: dict, stop_at: float, trial_ids: list[int],
                     stats.csv_rows.append(response.text.count("\n") - 1)
                 continue
             await stats.timed("GET /api/trials", lambda: client.get("/api/trials", params={"limit": 50}))
-            trial_id = rng.choice(trial_ids)
-            await stats.timed("GET /api/trials/{id}", lambda: client.get(f"/api/trials/{trial_id}"))
+            url = f"/api/trials/{rng.choice(trial_ids)}"
+            await stats.timed("GET /api/trials/{id}", lambda url=url: client.get(url))
             await stats.timed("GET /api/queue", lambda: client.get("/api/queue"))
             await asyncio.sleep(rng.uniform(0.05, 0.25))  # a browser polls; it does not spin
 
@@ -233,13 +232,11 @@ def main() -> None:
         f"{CLIENTS} clients for {elapsed:.1f} s during one {DURATION_S:g} s trial at {RATE_HZ:g} Hz, "
         f"with {PLANS} plan requests queued at its start (auth on, loopback)"
     )
-    print(
-        f"  requests: {n_requests} in {elapsed:.1f} s = {n_requests / elapsed:.1f} requests/s; errors: {len(stats.errors)}"
-    )
+    rate = n_requests / elapsed
+    print(f"  requests: {n_requests} in {elapsed:.1f} s = {rate:.1f} requests/s; errors: {len(stats.errors)}")
     for kind, values in sorted(stats.latencies.items()):
-        print(
-            f"  {kind:32s} n={len(values):5d}  p50 {percentile_ms(values, 50):8.1f} ms  p99 {percentile_ms(values, 99):8.1f} ms"
-        )
+        p50, p99 = percentile_ms(values, 50), percentile_ms(values, 99)
+        print(f"  {kind:32s} n={len(values):5d}  p50 {p50:8.1f} ms  p99 {p99:8.1f} ms")
     expected_rows = int(DATASET_TRIALS * DATASET_DURATION_S * DATASET_RATE_HZ)
     full = sum(rows >= expected_rows for rows in stats.csv_rows)
     print(

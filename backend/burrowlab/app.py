@@ -16,6 +16,7 @@ from sqlalchemy import text
 from starlette.concurrency import run_in_threadpool
 
 from burrowlab import __version__
+from burrowlab.admission import WriteAdmission
 from burrowlab.auth.deps import RedactTokens
 from burrowlab.auth.policy import AuthPolicy
 from burrowlab.auth.router import router as auth_router
@@ -28,6 +29,7 @@ from burrowlab.hardware.dynamixel import DynamixelRobot
 from burrowlab.hardware.protocol import Robot
 from burrowlab.hardware.router import router as robot_router
 from burrowlab.hardware.simulated import SimulatedRobot
+from burrowlab.jobs.context import TASK_NICE_ENV
 from burrowlab.jobs.engine import JobEngine
 from burrowlab.jobs.router import router as jobs_router
 from burrowlab.learning.router import router as models_router
@@ -41,6 +43,7 @@ from burrowlab.planning.router import loops_router
 from burrowlab.planning.router import router as plans_router
 from burrowlab.planning.service import PLAN_KIND, make_plan_kind
 from burrowlab.single import InstanceLock
+from burrowlab.trials.export import TrialCsvCache
 from burrowlab.trials.router import router as trials_router
 from burrowlab.trials.runner import TrialRunner
 
@@ -75,9 +78,11 @@ def install_frontend(app: FastAPI, dist: Path) -> None:
         return HTMLResponse(FRONTEND_MISSING.format(path=dist), status_code=503)
 
 
-def thread_limits(threads: int) -> dict[str, str]:
-    """Environment for worker processes: numeric libraries use as many threads as torch may."""
-    return {name: str(threads) for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+def worker_environment(threads: int, nice: int) -> dict[str, str]:
+    """Environment for the embedded workers: numeric libraries use as many threads as torch may, and tasks run
+    ``nice`` steps below the API process, whose trial runner must keep its rate."""
+    env = {name: str(threads) for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+    return {**env, TASK_NICE_ENV: str(nice)}
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -106,7 +111,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 },
                 scheduler_address=settings.dask_scheduler,
                 n_workers=settings.dask_workers,
-                worker_env=thread_limits(settings.torch_threads),
+                worker_env=worker_environment(settings.torch_threads, settings.worker_nice),
                 cancel_grace_s=settings.job_cancel_grace_s,
                 connect_timeout_s=settings.dask_connect_timeout_s,
             )
@@ -148,8 +153,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.auth = auth
+    app.state.csv_cache = TrialCsvCache(max_bytes=settings.csv_cache_mb * 2**20)
     install_fault_handlers(app)
     install_error_handlers(app)
+    app.add_middleware(WriteAdmission, limit=settings.max_concurrent_writes)
     if settings.cors_origins:  # closed unless origins are named: no page elsewhere may call the API
         app.add_middleware(
             CORSMiddleware,

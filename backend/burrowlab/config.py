@@ -64,6 +64,9 @@ class Settings(BaseSettings):
     )
     frontend_dir: Path = Field(REPO_ROOT / "frontend" / "dist", description="the built dashboard")
     job_cancel_grace_s: float = Field(5.0, gt=0.0, description="how long a cancelled task may take to stop")
+    max_concurrent_writes: int = Field(8, ge=1, le=1000, description="changes handled at once; more wait in line")
+    csv_cache_mb: int = Field(256, ge=0, le=65536, description="memory for finished trials' CSV rows")
+    worker_nice: int = Field(10, ge=0, le=19, description="embedded Dask workers run this much nicer than the API")
     auth: AuthMode = Field("auto", description="tokens needed? auto: off on a loopback host, on for any other")
     cors_origins: list[str] = Field(
         default_factory=list, description="JSON list of origins whose pages may call the API; default: none"

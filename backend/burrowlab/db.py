@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import enum
+import sqlite3
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +12,7 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy import Enum, MetaData, create_engine, event
 from sqlalchemy.engine import Engine
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import DeclarativeBase, mapped_column, sessionmaker
 
 NAMING_CONVENTION = {
@@ -33,11 +36,52 @@ def status_column(states: type[enum.Enum], default: enum.Enum, **options: Any) -
     return mapped_column(Enum(states, native_enum=False, length=16, validate_strings=True), default=default, **options)
 
 
+WRITES = ("INSERT", "UPDATE", "DELETE", "REPLACE")
+
+
+class WriteGate:
+    """One writing transaction at a time in this process, waiting in line in Python.
+
+    SQLite has one writer. When many threads want to write at once, its busy handler has each poll and sleep (up
+    to 100 ms a try): under a burst (64 plan requests, say) most of the time goes to sleeping and the unlucky ones
+    time out. Behind this gate a writer waits on a lock instead, and starts the moment the one before commits.
+    Reads never wait (WAL). A transaction enters at its first write and leaves when it commits or rolls back.
+    """
+
+    def __init__(self, timeout_s: float) -> None:
+        self.timeout_s = timeout_s
+        self._lock = threading.Lock()
+
+    def install(self, engine: Engine) -> None:
+        event.listen(engine, "before_cursor_execute", self._before_execute)
+        event.listen(engine, "commit", self._leave)
+        event.listen(engine, "rollback", self._leave)
+        event.listen(engine.pool, "checkin", lambda _dbapi, record: self._release(record.info))
+
+    def _before_execute(self, connection, _cursor, statement, parameters, _context, _many) -> None:  # type: ignore[no-untyped-def]
+        if connection.info.get("write_gate") or not statement.lstrip()[:7].upper().startswith(WRITES):
+            return
+        if not self._lock.acquire(timeout=self.timeout_s):
+            reason = sqlite3.OperationalError(f"database is locked (waited {self.timeout_s:g} s for other writers)")
+            raise OperationalError(statement, parameters, reason)
+        connection.info["write_gate"] = True
+
+    def _leave(self, connection) -> None:  # type: ignore[no-untyped-def]
+        self._release(connection.info)
+
+    def _release(self, info: dict) -> None:
+        if info.pop("write_gate", False):
+            self._lock.release()
+
+
 def make_engine(url: str, *, busy_timeout_ms: int = 5000) -> Engine:
     is_sqlite = url.startswith("sqlite")
     if is_sqlite and ":///" in url and not url.endswith(":memory:"):
         Path(url.split(":///", 1)[1]).parent.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(url, connect_args={"check_same_thread": False} if is_sqlite else {})
+    # SQLite connections are file handles: enough that every request thread (anyio runs up to 40) and the
+    # runner, recorder and loop driver get one without waiting for another to finish.
+    options: dict[str, Any] = {"connect_args": {"check_same_thread": False}, "pool_size": 20, "max_overflow": 40}
+    engine = create_engine(url, **(options if is_sqlite else {}))
     if is_sqlite:
 
         @event.listens_for(engine, "connect")
@@ -48,6 +92,8 @@ def make_engine(url: str, *, busy_timeout_ms: int = 5000) -> Engine:
             cursor.execute("PRAGMA foreign_keys=ON")
             cursor.execute("PRAGMA synchronous=NORMAL")  # with WAL: durable at checkpoints, never corrupt
             cursor.close()
+
+        WriteGate(timeout_s=busy_timeout_ms / 1000).install(engine)
 
     return engine
 

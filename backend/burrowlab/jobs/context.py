@@ -7,6 +7,9 @@ every ``CHECK_INTERVAL_S``, so tasks may call it as often as they like.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -69,10 +72,23 @@ class JobContext:
             raise JobCancelled(f"job {self.address.job_id} was cancelled")
 
 
+TASK_NICE_ENV = "BURROWLAB_TASK_NICE"
+
+
+def _be_nice() -> None:
+    """Lower this thread's priority (Linux nices threads one by one) as the worker's environment asks: on the
+    robot's own machine the trial runner must keep its rate while jobs compute."""
+    nice = int(os.environ.get(TASK_NICE_ENV, "0") or 0)
+    if nice > 0 and hasattr(os, "setpriority"):
+        with contextlib.suppress(OSError):
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), nice)
+
+
 def run_job(address: JobAddress, task, payload: Any) -> Any:  # type: ignore[no-untyped-def]
     """The function Dask runs: claim the attempt, announce the start, then hand the task its context."""
     from distributed import Event
 
+    _be_nice()
     claimed = Event(address.started_event)
     if claimed.is_set():
         raise WorkerLost(f"job {address.job_id} attempt {address.attempt} was cut off: the worker running it died")

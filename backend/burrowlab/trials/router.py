@@ -2,12 +2,12 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, BackgroundTasks, Body, Query
+from fastapi import APIRouter, BackgroundTasks, Body, Query, Request
 from fastapi.responses import Response, StreamingResponse
 
 from burrowlab.api_types import MAX_DB_INT, IdPath, IdQuery, Limit, Offset
 from burrowlab.auth.deps import OPERATE, READ
-from burrowlab.deps import RunnerDep, SessionDep, SessionmakerDep
+from burrowlab.deps import RunnerDep, SessionDep
 from burrowlab.errors import API_RESPONSES, Invalid, documented
 from burrowlab.robot.gaits import PARAMS_MODELS, TrialStrategy
 from burrowlab.trials import export, results
@@ -135,9 +135,9 @@ def get_samples(
     )
 
 
-def _csv_response(sessions, query, filename: str) -> StreamingResponse:
+def _csv_response(request: Request, query, filename: str) -> StreamingResponse:
     return StreamingResponse(
-        export.iter_csv(sessions, query),
+        export.iter_trials_csv(request.app.state.sessions, query, request.app.state.csv_cache),
         media_type="text/csv",
         headers={"Content-Disposition": f'attachment; filename="{filename}"'},
     )
@@ -146,9 +146,9 @@ def _csv_response(sessions, query, filename: str) -> StreamingResponse:
 @router.get(
     "/trials/{trial_id}/samples.csv", tags=["trials"], response_class=StreamingResponse, responses=documented(404)
 )
-def trial_csv(trial_id: IdPath, session: SessionDep, sessions: SessionmakerDep) -> StreamingResponse:
+def trial_csv(trial_id: IdPath, session: SessionDep, request: Request) -> StreamingResponse:
     trials.get_trial(session, trial_id=trial_id)
-    return _csv_response(sessions, export.samples_query(trial_ids=[trial_id]), f"trial-{trial_id}.csv")
+    return _csv_response(request, export.matching_trials(trial_ids=[trial_id]), f"trial-{trial_id}.csv")
 
 
 def _parse_ids(values: list[str] | None) -> list[int] | None:
@@ -170,7 +170,7 @@ def _parse_ids(values: list[str] | None) -> list[int] | None:
 
 @router.get("/datasets/samples.csv", tags=["datasets"], response_class=StreamingResponse, responses=documented(404))
 def dataset_csv(
-    sessions: SessionmakerDep,
+    request: Request,
     session: SessionDep,
     batch_id: IdQuery = None,
     strategy: TrialStrategy | None = None,
@@ -180,8 +180,8 @@ def dataset_csv(
     ids = _parse_ids(trial_ids)
     if batch_id is not None:
         trials.get_batch(session, batch_id=batch_id)
-    query = export.samples_query(trial_ids=ids, batch_id=batch_id, strategy=strategy)
-    return _csv_response(sessions, query, "samples.csv")
+    query = export.matching_trials(trial_ids=ids, batch_id=batch_id, strategy=strategy)
+    return _csv_response(request, query, "samples.csv")
 
 
 @router.get("/results", tags=["results"])
