@@ -40,6 +40,7 @@ bench: install
 	$(BIN)/python bench/export.py
 	$(BIN)/python bench/train.py
 	$(BIN)/python bench/planner.py
+	$(BIN)/python bench/load.py
 
 campaign: install  ## the paper's 270 trials, headless, into ./out/campaign
 	$(BIN)/burrowlab campaign --preset paper --out out/campaign
