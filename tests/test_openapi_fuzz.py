@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from tempfile import mkdtemp
+from tempfile import gettempdir
 
 import pytest
 import schemathesis
@@ -32,7 +32,8 @@ class FuzzedApp:
     so lifespan messages are answered here, and requests go to the app that the fixture started once."""
 
     def __init__(self) -> None:
-        self.app = create_app(Settings(data_dir=Path(mkdtemp()), viser=False))  # only serves the schema
+        # Only serves the schema until the fixture swaps in a started app; never started, it touches no disk.
+        self.app = create_app(Settings(data_dir=Path(gettempdir()) / "burrowlab-schema-only", viser=False))
 
     async def __call__(self, scope, receive, send) -> None:
         if scope["type"] != "lifespan":
