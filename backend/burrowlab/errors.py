@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import errno
 import logging
 import math
 import uuid
@@ -13,6 +12,8 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel
 from sqlalchemy.exc import OperationalError
+
+from burrowlab.db import storage_fault
 
 log = logging.getLogger(__name__)
 
@@ -82,34 +83,6 @@ def install_error_handlers(app: FastAPI) -> None:
         else:
             body = {"detail": exc.detail}
         return JSONResponse(status_code=exc.status_code, content=body)
-
-
-# What the database driver says, and what the user is told. The text of the error itself (SQL, paths) is logged,
-# never sent: an error body must not describe the server's insides.
-STORAGE_FAULTS = (
-    (("database or disk is full", "no space left", "could not extend file"), "the disk holding the database is full"),
-    (("readonly", "read-only"), "the database is read-only (is the data directory mounted read-only?)"),
-    (("disk i/o error",), "the database's disk reported an I/O error"),
-    (("database is locked", "could not obtain lock"), "the database is busy; retry in a moment"),
-)
-FILE_FAULTS = {
-    errno.ENOSPC: "the data disk is full",
-    errno.EDQUOT: "the data disk's quota is used up",
-    errno.EROFS: "the data directory is read-only",
-}
-
-
-def storage_fault(error: BaseException) -> str | None:
-    """What is wrong with the storage, if this error says so; None for any other error."""
-    if isinstance(error, OperationalError):
-        text = str(error.orig).lower()
-        for needles, message in STORAGE_FAULTS:
-            if any(needle in text for needle in needles):
-                return message
-        return "the database is unavailable"
-    if isinstance(error, OSError) and error.errno in FILE_FAULTS:
-        return FILE_FAULTS[error.errno]
-    return None
 
 
 def install_fault_handlers(app: FastAPI) -> None:

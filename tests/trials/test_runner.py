@@ -194,3 +194,42 @@ def test_the_runner_survives_a_database_it_cannot_use(sessions, monkeypatch):
     finally:
         runner.stop()
     assert calls["n"] > 1
+
+
+def test_a_disk_that_fills_during_a_trial_fails_it_keeps_its_samples_and_holds_the_queue(make_client, monkeypatch):
+    """The trial ends failed "storage failed: ..." once its end can be stored, with every sample it measured; no
+    other trial starts meanwhile (it could not be recorded), and the queue says why."""
+    import sqlite3
+
+    from sqlalchemy import event
+
+    monkeypatch.setattr("burrowlab.trials.runner.RETRY_S", 0.05)
+    client = make_client(sim_speed=1.0, flush_interval_s=0.2)
+    first, second = post_batch(client, strategy="random", count=2, duration_s=3, rate_hz=10)["trial_ids"]
+    wait_for(lambda: client.get(f"/api/trials/{first}").json()["n_samples"] >= 5)
+    engine = client.app.state.sessions.kw["bind"]
+    with engine.connect() as connection:
+        pages = connection.exec_driver_sql("PRAGMA page_count").scalar()
+
+    def disk_full(dbapi_connection, _record):
+        dbapi_connection.execute(f"PRAGMA max_page_count = {pages}")
+
+    event.listen(engine, "connect", disk_full)
+    engine.dispose()
+    try:
+        queue_state = wait_for(lambda: (q := client.get("/api/queue").json())["blocked_reason"] and q, timeout_s=30)
+        assert f"the end of trial {first} is not stored yet" in queue_state["blocked_reason"]
+        assert "disk holding the database is full" in queue_state["blocked_reason"]
+        assert client.get(f"/api/trials/{second}").json()["status"] == "queued"
+    finally:
+        event.remove(engine, "connect", disk_full)
+        engine.dispose()
+    ended = wait_until_finished(client, [first, second])
+    assert ended[0]["status"] == "failed" and ended[0]["exit_reason"].startswith("storage failed: the disk")
+    assert ended[1]["status"] == "succeeded"
+    assert client.get("/api/queue").json()["blocked_reason"] is None
+    data_dir = client.app.state.settings.data_dir
+    with sqlite3.connect(data_dir / "burrowlab.db") as db:
+        assert db.execute("PRAGMA integrity_check").fetchone() == ("ok",)
+        seqs = [r[0] for r in db.execute("SELECT seq FROM samples WHERE trial_id = ? ORDER BY seq", (first,))]
+    assert seqs == list(range(len(seqs))) and len(seqs) == ended[0]["n_samples"] >= 5  # nothing measured was lost

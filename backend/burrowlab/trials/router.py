@@ -212,6 +212,7 @@ def get_queue(session: SessionDep, runner: RunnerDep) -> QueueRead:
         robot=runner.robot.kind,
         estop=runner.estopped,
         pause_reason=runner.pause_reason,
+        blocked_reason=runner.blocked_reason,
     )
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from sqlalchemy.orm import sessionmaker
 
 from burrowlab.calibrations import service as calibrations
+from burrowlab.db import storage_fault
 from burrowlab.errors import Conflict
 from burrowlab.hardware.protocol import Reading, Robot, RobotFault
 from burrowlab.robot.gaits import generate_commands, n_samples_for
@@ -96,6 +97,9 @@ class TrialRunner:
         # Like bluesky's suspenders: servo health over a limit pauses the queue after the current trial.
         self.max_temperature_c, self.max_load_pct = max_temperature_c, max_load_pct
         self.pause_reason: str | None = None
+        # A finished trial whose end storage refused: (trial id, unsaved samples, status, reason).
+        self.unrecorded_end: tuple[int, list[SampleRow], TrialStatus, str] | None = None
+        self.blocked_reason: str | None = None
         self._sessions = sessions
         # Live consumers (the dashboard's bus) hear of every sample and state change; they must never block.
         self._publish = publish or (lambda kind, **payload: None)
@@ -222,6 +226,8 @@ class TrialRunner:
         return done
 
     def run_next(self) -> bool:
+        if self.unrecorded_end is not None and not self._record_end(*self.unrecorded_end, attempts=1):
+            return False
         plan = self._claim()
         if plan is None:
             return False
@@ -262,7 +268,11 @@ class TrialRunner:
             status, reason = TrialStatus.failed, f"robot fault: {fault}"
         except Exception as error:
             log.exception("trial %d failed", trial_id)
-            status, reason = TrialStatus.failed, f"internal error: {type(error).__name__}: {error}"
+            fault = storage_fault(error)
+            if fault is not None:
+                status, reason = TrialStatus.failed, f"storage failed: {fault}"
+            else:
+                status, reason = TrialStatus.failed, f"internal error: {type(error).__name__}: {error}"
         finally:
             try:
                 if self.estopped:
@@ -276,17 +286,34 @@ class TrialRunner:
             self._publish("trial", trial_id=trial_id, status=str(status), strategy=plan.strategy, exit_reason=reason)
             self._announce_queue()
 
-    def _record_end(self, trial_id: int, buffer: list[SampleRow], status: TrialStatus, reason: str) -> None:
-        for attempt in range(1, END_WRITE_ATTEMPTS + 1):
+    def _record_end(
+        self,
+        trial_id: int,
+        buffer: list[SampleRow],
+        status: TrialStatus,
+        reason: str,
+        attempts: int = END_WRITE_ATTEMPTS,
+    ) -> bool:
+        """Store the trial's last samples and its end in one transaction. If storage refuses (a full disk), the
+        end is kept in memory and retried before any other trial starts: the queue waits for the disk rather than
+        running trials it cannot record, and the trial's samples are saved once there is room."""
+        for attempt in range(1, attempts + 1):
             try:
                 with self._sessions.begin() as session:
                     trials.append_samples(session, trial_id=trial_id, rows=buffer)
                     trials.finish_trial(session, trial_id=trial_id, status=status, reason=reason)
-                return
-            except Exception:
-                log.exception("could not record the end of trial %d (attempt %d)", trial_id, attempt)
-                time.sleep(RETRY_S * attempt)
-        log.error("trial %d stays marked running; the next start marks it interrupted", trial_id)
+                self.unrecorded_end, self.blocked_reason = None, None
+                return True
+            except Exception as error:
+                log.warning("could not record the end of trial %d (attempt %d): %s", trial_id, attempt, error)
+                problem = storage_fault(error) or f"{type(error).__name__}: {error}"
+                if attempt < attempts:
+                    time.sleep(RETRY_S * attempt)
+        if self.unrecorded_end is None:
+            log.error("the end of trial %d is not stored yet; no trial starts until it is", trial_id)
+        self.unrecorded_end = (trial_id, buffer, status, reason)
+        self.blocked_reason = f"the end of trial {trial_id} is not stored yet ({problem}); no trial starts until it is"
+        return False
 
     def _drive(self, plan: TrialPlan, buffer: list[SampleRow]) -> tuple[TrialStatus, str]:
         n = n_samples_for(plan.duration_s, plan.rate_hz)

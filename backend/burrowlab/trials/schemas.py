@@ -153,6 +153,7 @@ class QueueRead(BaseModel):
     robot: str
     estop: bool = Field(False, description="the emergency stop is latched (the queue takes no trial)")
     pause_reason: str | None = Field(None, description="why the queue paused itself (servo health), if it did")
+    blocked_reason: str | None = Field(None, description="why no trial can start now (storage), if none can")
 
 
 class AbortResult(BaseModel):

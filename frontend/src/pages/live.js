@@ -50,6 +50,8 @@ export function livePage(root) {
       const queue = await api("/api/queue");
       state.textContent = queue.state;
       if (queue.current_trial_id === null && queue.state !== "running") trialLine.textContent = `${queue.queued} queued`;
+      const why = queue.blocked_reason || queue.pause_reason;
+      if (why) trialLine.textContent = `${trialLine.textContent} · ${why}`;
     } catch {
       state.textContent = "unreachable";
     }
