@@ -17,14 +17,14 @@ from starlette.concurrency import run_in_threadpool
 
 from burrowlab import __version__
 from burrowlab.admission import WriteAdmission
-from burrowlab.auth.deps import RedactTokens
+from burrowlab.auth.deps import REDACT_TOKENS
 from burrowlab.auth.policy import AuthPolicy
 from burrowlab.auth.router import router as auth_router
 from burrowlab.calibrations.router import router as calibrations_router
 from burrowlab.config import Settings
 from burrowlab.db import make_engine, make_sessionmaker, migrate
 from burrowlab.deps import RunnerDep, SessionDep, SettingsDep
-from burrowlab.errors import install_error_handlers, install_fault_handlers, validation_details
+from burrowlab.errors import documented, install_error_handlers, install_fault_handlers, validation_details
 from burrowlab.hardware.dynamixel import DynamixelRobot
 from burrowlab.hardware.protocol import Robot
 from burrowlab.hardware.router import router as robot_router
@@ -94,7 +94,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         # Whatever started is stopped again, in reverse order, also when a later step fails to start.
         async with AsyncExitStack() as started:
             log.log(auth.log_level, "%s", auth.reason)
-            logging.getLogger("uvicorn.access").addFilter(RedactTokens())
+            logging.getLogger("uvicorn.access").addFilter(REDACT_TOKENS)
             lock = InstanceLock(settings.data_dir)
             lock.acquire()
             started.callback(lock.release)
@@ -180,7 +180,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(live_socket_router)
     app.include_router(robot_router)
 
-    @app.get("/api/health", tags=["health"], responses={503: {"description": "the database is unavailable"}})
+    @app.get("/api/health", tags=["health"], responses=documented(503))
     def health(session: SessionDep, runner: RunnerDep, current: SettingsDep) -> dict:
         session.execute(text("SELECT 1"))
         state, trial_id = runner.state()

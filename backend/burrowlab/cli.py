@@ -131,15 +131,13 @@ def token_create(
 ) -> None:
     """Create a token and print it, alone on the last line. It is shown this once: only its hash is stored."""
     from burrowlab.auth import service as tokens
-    from burrowlab.auth.models import Scope
     from burrowlab.auth.schemas import TokenCreate
 
-    if scope not in {s.value for s in Scope}:
-        raise typer.BadParameter(f"{scope!r} is not one of read, operate, admin", param_hint="--scope")
     try:
-        request = TokenCreate(name=name, scope=Scope(scope))
+        request = TokenCreate.model_validate({"name": name, "scope": scope})
     except ValidationError as error:
-        raise typer.BadParameter(error.errors()[0]["msg"], param_hint="--name") from None
+        problem = error.errors()[0]
+        raise typer.BadParameter(problem["msg"], param_hint=f"--{problem['loc'][0]}") from None
     with _token_sessions(data_dir).begin() as session:
         row, secret = tokens.create_token(session, name=request.name, scope=request.scope)
         typer.echo(f"token {row.id} for {row.name!r}, scope {row.scope}; send it as 'Authorization: Bearer <token>':")

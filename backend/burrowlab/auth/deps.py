@@ -100,3 +100,6 @@ class RedactTokens(logging.Filter):
         if isinstance(record.args, tuple):
             record.args = tuple(_TOKEN_IN_URL.sub(r"\1***", a) if isinstance(a, str) else a for a in record.args)
         return True
+
+
+REDACT_TOKENS = RedactTokens()  # one instance, so that adding it at every start-up adds it once

@@ -64,18 +64,25 @@ def batches_csv(batches: Sequence[Batch]) -> str:
     return buffer.getvalue()
 
 
-def samples_query(
-    *, trial_ids: Sequence[int] | None = None, batch_id: int | None = None, strategy: str | None = None
+def _trials_filtered(
+    query: Select, trial_ids: Sequence[int] | None, batch_id: int | None, strategy: str | None
 ) -> Select:
-    sample_columns = [getattr(Sample, name) for name in SAMPLE_VALUE_COLUMNS]
-    query = select(Trial.id, Trial.strategy, Trial.seed, *sample_columns).join(Sample, Sample.trial_id == Trial.id)
+    """The trials that match every filter given."""
     if trial_ids is not None:
         query = query.where(Trial.id.in_(trial_ids))
     if batch_id is not None:
         query = query.where(Trial.batch_id == batch_id)
     if strategy is not None:
         query = query.where(Trial.strategy == strategy)
-    return query.order_by(Sample.trial_id, Sample.seq)
+    return query
+
+
+def samples_query(
+    *, trial_ids: Sequence[int] | None = None, batch_id: int | None = None, strategy: str | None = None
+) -> Select:
+    sample_columns = [getattr(Sample, name) for name in SAMPLE_VALUE_COLUMNS]
+    query = select(Trial.id, Trial.strategy, Trial.seed, *sample_columns).join(Sample, Sample.trial_id == Trial.id)
+    return _trials_filtered(query, trial_ids, batch_id, strategy).order_by(Sample.trial_id, Sample.seq)
 
 
 def iter_csv(sessions: sessionmaker, query: Select, rows_per_chunk: int = ROWS_PER_CHUNK) -> Iterator[str]:
@@ -132,14 +139,8 @@ class TrialCsvCache:
 def matching_trials(
     *, trial_ids: Sequence[int] | None = None, batch_id: int | None = None, strategy: str | None = None
 ) -> Select:
-    query = select(Trial.id, Trial.strategy, Trial.seed, Trial.status)
-    if trial_ids is not None:
-        query = query.where(Trial.id.in_(trial_ids))
-    if batch_id is not None:
-        query = query.where(Trial.batch_id == batch_id)
-    if strategy is not None:
-        query = query.where(Trial.strategy == strategy)
-    return query.order_by(Trial.id)
+    query = select(Trial.id, Trial.status)
+    return _trials_filtered(query, trial_ids, batch_id, strategy).order_by(Trial.id)
 
 
 def _render_trial(sessions: sessionmaker, trial_id: int) -> str:
@@ -161,7 +162,7 @@ def iter_trials_csv(sessions: sessionmaker, trials: Select, cache: TrialCsvCache
     yield header.getvalue()
     with sessions() as session:
         chosen = session.execute(trials).all()
-    for trial_id, _strategy, _seed, status in chosen:
+    for trial_id, status in chosen:
         text = cache.get(trial_id)
         if text is None:
             with cache.rendering:
