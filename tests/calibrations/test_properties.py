@@ -57,11 +57,15 @@ def test_any_request_stores_a_finite_positive_k_or_is_refused(sessions, points):
         assert error.loc == ("body", "points")
         return
     assert math.isfinite(k) and k > 0 and math.isfinite(rmse)
-    STORED.append(k)
 
 
-STORED: list[float] = []
+in_bounds_points = st.lists(st.tuples(st.floats(1e-2, 1e6), st.floats(1e-6, 1000.0)), min_size=2, max_size=6)
 
 
-def test_the_property_above_reached_the_database():
-    assert STORED, "no generated request got as far as storing a calibration"
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(in_bounds_points)
+def test_points_within_the_bounds_always_store_a_finite_positive_k(sessions, points):
+    """The path above that reaches the database, on every example (random input rarely gets that far)."""
+    with sessions.begin() as session:
+        stored = service.create_calibration(session, request=CalibrationCreate(name="prop", points=points))
+        assert math.isfinite(stored.k) and stored.k > 0 and math.isfinite(stored.rmse_cm)
